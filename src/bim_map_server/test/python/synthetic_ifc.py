@@ -1,0 +1,238 @@
+"""A small two-storey IFC4 building made with ifcopenshell.api, with its ground truth as constants.
+
+Plan (metres, both storeys): an outer rectangle x 0..12, y 0..8 whose east side is a semicircular wall
+(centre (12, 4), radius 4); two rooms in the west (B south, A north) and a corridor/hall around them.
+Walls are 0.2 m thick, centred on the lines below. Doors: an exterior one in the west wall and one
+from room B to the corridor; room A opens to the corridor through a doorway without door; a tall
+window in the north wall reaches below the cut, a high window in the south wall does not.
+Storey 1 (elevation 0) has a free-standing column in the hall; storey 2 (elevation 3) has a floor
+slab tilted 5 degrees (rising towards +x) and a pedestal standing on it that only a cut following
+the slope meets.
+"""
+import math
+
+import numpy as np
+
+THICKNESS = 0.2
+HALF = THICKNESS / 2
+STOREYS = (("Ground Floor", 0.0, 3.0), ("Ramp Floor", 3.0, 3.5))  # name, elevation, wall height
+RAMP_DEG = 5.0
+ARC_CENTER = (12.0, 4.0)
+ARC_RADIUS = 4.0
+SLAB_THICKNESS = 0.2
+
+# Wall footprints as axis-aligned boxes (xmin, ymin, xmax, ymax); the curved wall is separate.
+WALLS = {
+    "south": (-HALF, -HALF, 12.0, HALF),
+    "north": (-HALF, 8.0 - HALF, 12.0, 8.0 + HALF),
+    "west": (-HALF, -HALF, HALF, 8.0 + HALF),
+    "room_b_north": (HALF, 3.0 - HALF, 6.0 + HALF, 3.0 + HALF),
+    "room_a_south": (HALF, 5.0 - HALF, 6.0 + HALF, 5.0 + HALF),
+    "room_b_east": (6.0 - HALF, HALF, 6.0 + HALF, 3.0 - HALF),
+    "room_a_east": (6.0 - HALF, 5.0 + HALF, 6.0 + HALF, 8.0 - HALF),
+}
+# (name, host wall, xmin, ymin, xmax, ymax, z from floor, z to) of openings; a door/window fills
+# the openings that have a filling class.
+OPENINGS = (
+    ("entrance", "west", -0.2, 3.5, 0.2, 4.5, 0.0, 2.1, "IfcDoor"),
+    ("room B door", "room_b_north", 2.0, 2.8, 3.0, 3.2, 0.0, 2.1, "IfcDoor"),
+    ("room A doorway", "room_a_south", 2.0, 4.8, 3.0, 5.2, 0.0, 2.1, None),
+    ("tall window", "north", 1.5, 7.8, 3.5, 8.2, 0.2, 2.2, "IfcWindow"),
+    ("high window", "south", 2.0, -0.2, 4.0, 0.2, 1.0, 2.2, "IfcWindow"),
+)
+HALL_COLUMN = (9.0, 5.5, 9.3, 5.8)  # storey 1 only
+PEDESTAL = (14.0, 3.8, 14.4, 4.2)  # storey 2 only, on the ramp, 0.6 m tall
+PEDESTAL_HEIGHT = 0.6
+SPACES = {
+    "A": ("Room A", [(HALF, 5.0 + HALF), (6.0 - HALF, 5.0 + HALF), (6.0 - HALF, 8.0 - HALF), (HALF, 8.0 - HALF)]),
+    "B": ("Room B", [(HALF, HALF), (6.0 - HALF, HALF), (6.0 - HALF, 3.0 - HALF), (HALF, 3.0 - HALF)]),
+}
+
+
+def ramp_top_z(x, elevation=3.0):
+    """Top of the tilted slab of storey 2 above world x (it is hinged at x = 0)."""
+    return elevation + x * math.tan(math.radians(RAMP_DEG))
+
+
+def _corridor_outline():
+    inner = ARC_RADIUS - HALF
+    arc = [
+        (ARC_CENTER[0] + inner * math.cos(a), ARC_CENTER[1] + inner * math.sin(a))
+        for a in np.linspace(-math.pi / 2, math.pi / 2, 25)
+    ]
+    return [(HALF, 3.0 + HALF), (6.0 + HALF, 3.0 + HALF), (6.0 + HALF, HALF)] + arc + [
+        (6.0 + HALF, 8.0 - HALF),
+        (6.0 + HALF, 5.0 - HALF),
+        (HALF, 5.0 - HALF),
+    ]
+
+
+class _Builder:
+    def __init__(self):
+        import ifcopenshell.api.aggregate
+        import ifcopenshell.api.context
+        import ifcopenshell.api.project
+        import ifcopenshell.api.root
+        import ifcopenshell.api.unit
+
+        api = ifcopenshell.api
+        self.api = api
+        self.f = api.project.create_file(version="IFC4")
+        project = api.root.create_entity(self.f, ifc_class="IfcProject", name="Synthetic")
+        api.unit.assign_unit(self.f, units=[api.unit.add_si_unit(self.f, unit_type="LENGTHUNIT")])
+        model = api.context.add_context(self.f, context_type="Model")
+        self.body = api.context.add_context(
+            self.f, context_type="Model", context_identifier="Body", target_view="MODEL_VIEW", parent=model
+        )
+        self.site = api.root.create_entity(self.f, ifc_class="IfcSite", name="Site")
+        self.building = api.root.create_entity(self.f, ifc_class="IfcBuilding", name="Building")
+        api.aggregate.assign_object(self.f, products=[self.site], relating_object=project)
+        api.aggregate.assign_object(self.f, products=[self.building], relating_object=self.site)
+
+    def storey(self, name, elevation):
+        storey = self.api.root.create_entity(self.f, ifc_class="IfcBuildingStorey", name=name)
+        storey.Elevation = elevation
+        self.place(storey, _translation(0, 0, elevation))
+        self.api.aggregate.assign_object(self.f, products=[storey], relating_object=self.building)
+        return storey
+
+    def place(self, product, matrix):
+        import ifcopenshell.api.geometry
+
+        self.api.geometry.edit_object_placement(self.f, product=product, matrix=matrix)
+
+    def _point_list_curve(self, points, segments):
+        f = self.f
+        point_list = f.createIfcCartesianPointList2D([tuple(map(float, p)) for p in points])
+        return f.createIfcIndexedPolyCurve(point_list, segments, False)
+
+    def polygon_curve(self, points):
+        count = len(points)
+        segments = [self.f.createIfcLineIndex((i + 1, (i + 1) % count + 1)) for i in range(count)]
+        return self._point_list_curve(points, segments)
+
+    def extrusion(self, curve, z0, depth):
+        f = self.f
+        profile = f.createIfcArbitraryClosedProfileDef("AREA", None, curve)
+        position = f.createIfcAxis2Placement3D(f.createIfcCartesianPoint((0.0, 0.0, float(z0))))
+        return f.createIfcExtrudedAreaSolid(profile, position, f.createIfcDirection((0.0, 0.0, 1.0)), float(depth))
+
+    def element(self, ifc_class, name, container, solid, matrix, **attributes):
+        import ifcopenshell.api.geometry
+        import ifcopenshell.api.spatial
+
+        element = self.api.root.create_entity(self.f, ifc_class=ifc_class, name=name, **attributes)
+        representation = self.f.createIfcShapeRepresentation(self.body, "Body", "SweptSolid", [solid])
+        self.place(element, matrix)
+        self.api.geometry.assign_representation(self.f, product=element, representation=representation)
+        if container is not None:
+            if ifc_class == "IfcSpace":
+                self.api.aggregate.assign_object(self.f, products=[element], relating_object=container)
+            else:
+                self.api.spatial.assign_container(self.f, products=[element], relating_structure=container)
+        return element
+
+    def box(self, ifc_class, name, container, rect, z0, z1, **attributes):
+        xmin, ymin, xmax, ymax = rect
+        curve = self.polygon_curve([(xmin, ymin), (xmax, ymin), (xmax, ymax), (xmin, ymax)])
+        return self.element(ifc_class, name, container, self.extrusion(curve, 0.0, z1 - z0), _translation(0, 0, z0), **attributes)
+
+
+def _translation(x, y, z):
+    matrix = np.eye(4)
+    matrix[:3, 3] = (x, y, z)
+    return matrix
+
+
+def _curved_wall_curve(builder):
+    """Annulus half (angles -90..90 degrees) as an IfcIndexedPolyCurve with two true arcs."""
+    cx, cy = ARC_CENTER
+    outer, inner = ARC_RADIUS + HALF, ARC_RADIUS - HALF
+    points = [
+        (cx, cy - outer), (cx + outer, cy), (cx, cy + outer),
+        (cx, cy + inner), (cx + inner, cy), (cx, cy - inner),
+    ]
+    f = builder.f
+    segments = [
+        f.createIfcArcIndex((1, 2, 3)),
+        f.createIfcLineIndex((3, 4)),
+        f.createIfcArcIndex((4, 5, 6)),
+        f.createIfcLineIndex((6, 1)),
+    ]
+    return builder._point_list_curve(points, segments)
+
+
+def build_synthetic_building(path):
+    """Writes the building to `path` (IFC4, metres) and returns the path."""
+    import ifcopenshell.api.feature
+
+    b = _Builder()
+    slab_rect = (-0.2, -0.2, 16.5, 8.2)
+    for index, (name, elevation, wall_height) in enumerate(STOREYS):
+        storey = b.storey(name, elevation)
+        top = elevation + wall_height
+        walls = {
+            key: b.box("IfcWall", f"{key} {index + 1}", storey, rect, elevation, top) for key, rect in WALLS.items()
+        }
+        b.element(
+            "IfcWall", f"curved {index + 1}", storey,
+            b.extrusion(_curved_wall_curve(b), 0.0, wall_height), _translation(0, 0, elevation),
+        )
+        for name_, host, xmin, ymin, xmax, ymax, z0, z1, filling in OPENINGS:
+            opening = b.box("IfcOpeningElement", name_, None, (xmin, ymin, xmax, ymax), elevation + z0, elevation + z1)
+            b.api.feature.add_feature(b.f, feature=opening, element=walls[host])
+            if filling is None:
+                continue
+            # The leaf or pane: 6 cm thick in the middle of the wall, spanning the opening.
+            if xmax - xmin < ymax - ymin:
+                mid = (xmin + xmax) / 2
+                rect = (mid - 0.03, ymin, mid + 0.03, ymax)
+            else:
+                mid = (ymin + ymax) / 2
+                rect = (xmin, mid - 0.03, xmax, mid + 0.03)
+            filler = b.box(filling, name_, storey, rect, elevation + z0, elevation + z1)
+            b.api.feature.add_filling(b.f, opening=opening, element=filler)
+        for key, (long_name, outline) in list(SPACES.items()) + [("C", ("Corridor", _corridor_outline()))]:
+            b.element(
+                "IfcSpace", f"{key}{index + 1}", storey,
+                b.extrusion(b.polygon_curve(outline), 0.0, wall_height - 0.1), _translation(0, 0, elevation),
+            ).LongName = long_name
+        if index == 0:
+            b.box("IfcSlab", "base slab", storey, slab_rect, -SLAB_THICKNESS, 0.0, predefined_type="BASESLAB")
+            b.box("IfcColumn", "hall column", storey, HALL_COLUMN, 0.0, top)
+        else:
+            # Hinged at x = 0 on the storey elevation; its top face is the local XY plane.
+            angle = math.radians(RAMP_DEG)
+            tilt = np.eye(4)
+            tilt[:3, 0] = (math.cos(angle), 0.0, math.sin(angle))
+            tilt[:3, 2] = (-math.sin(angle), 0.0, math.cos(angle))
+            tilt[:3, 3] = (0.0, 0.0, elevation)
+            xmin, ymin, xmax, ymax = slab_rect
+            outline = b.polygon_curve([(xmin, ymin), (xmax, ymin), (xmax, ymax), (xmin, ymax)])
+            b.element(
+                "IfcSlab", "ramp slab", storey, b.extrusion(outline, -SLAB_THICKNESS, SLAB_THICKNESS), tilt,
+                predefined_type="FLOOR",
+            )
+            x_low = PEDESTAL[0]
+            b.box("IfcColumn", "pedestal", storey, PEDESTAL, ramp_top_z(x_low) - 0.05, ramp_top_z(x_low) + PEDESTAL_HEIGHT)
+    b.f.write(str(path))
+    return path
+
+
+def build_model_without_walls(path):
+    """A storey holding only a slab: valid IFC, but nothing that bounds a room."""
+    b = _Builder()
+    storey = b.storey("Only Slab", 0.0)
+    b.box("IfcSlab", "slab", storey, (0.0, 0.0, 4.0, 4.0), -0.2, 0.0, predefined_type="FLOOR")
+    b.f.write(str(path))
+    return path
+
+
+def build_model_without_storeys(path):
+    """Walls contained directly in the building: no IfcBuildingStorey to make a map of."""
+    b = _Builder()
+    for key, rect in WALLS.items():
+        wall = b.box("IfcWall", key, None, rect, 0.0, 3.0)
+        b.api.spatial.assign_container(b.f, products=[wall], relating_structure=b.building)
+    b.f.write(str(path))
+    return path
