@@ -1,0 +1,70 @@
+// Casts laser beams through an occupancy grid: the one ray caster behind the pose-graph map builder, the
+// rosbag simulator and the bench.
+#pragma once
+
+#include <cstdint>
+#include <vector>
+
+#include "bim_map_server/occupancy_map.h"
+
+namespace ogm2pgbm {
+
+// Why a beam stopped.
+enum class RayEnd : uint8_t {
+  kHit,       // entered an occupied cell: `range` is the distance to that cell's boundary
+  kMaxRange,  // travelled max_range through free space (no return)
+  kUnknown,   // entered an unknown cell (e.g. outside the building through an opening): no return
+  kLeftMap,   // left the grid: no return
+};
+
+struct RayResult {
+  double range = 0.0;  // m from the origin to where the beam stopped
+  RayEnd end = RayEnd::kMaxRange;
+  bool hit() const { return end == RayEnd::kHit; }
+};
+
+// A moving obstacle seen by the simulated laser (a walking person), as a disc in map coordinates.
+struct Disc {
+  double x = 0.0, y = 0.0, radius = 0.25;
+};
+
+// A 2D laser's beam layout (sensor_msgs/LaserScan conventions: counter-clockwise from angle_min).
+struct LaserSpec {
+  int num_beams = 720;
+  double angle_min = -3.14159265358979323846;  // rad, first beam relative to the sensor's x axis
+  double angle_increment = 2.0 * 3.14159265358979323846 / 720;  // rad
+  double range_min = 0.06;  // m
+  double range_max = 10.0;  // m
+
+  static LaserSpec fromFieldOfView(int beams, double fov_rad, double range_min, double range_max);
+  double angle(int i) const { return angle_min + i * angle_increment; }
+};
+
+// Exact grid traversal (Amanatides & Woo) over a precomputed cell classification. Thread-safe: const.
+class RayCaster {
+ public:
+  // Values >= occupied_min are walls, 0..free_max free, everything else unknown.
+  explicit RayCaster(const bim_map_server::OccupancyMap& map, int free_max = 19, int occupied_min = 65);
+
+  // One beam from world point (x, y) in direction `angle` (world frame, rad), clipped at max_range.
+  RayResult cast(double x, double y, double angle, double max_range) const;
+
+  // One beam that can also be blocked by discs (people). Discs containing the origin are ignored.
+  RayResult cast(double x, double y, double angle, double max_range, const std::vector<Disc>& discs) const;
+
+  // A whole scan from a sensor at (x, y, yaw); results in beam order.
+  std::vector<RayResult> scan(double x, double y, double yaw, const LaserSpec& spec,
+                              const std::vector<Disc>& discs = {}) const;
+
+  const bim_map_server::OccupancyMap& map() const { return map_; }
+  bool isFree(int cx, int cy) const { return map_.inside(cx, cy) && cls_[map_.index(cx, cy)] == kFreeCell; }
+  bool isOccupied(int cx, int cy) const { return map_.inside(cx, cy) && cls_[map_.index(cx, cy)] == kOccupiedCell; }
+
+ private:
+  enum : uint8_t { kFreeCell = 0, kOccupiedCell = 1, kUnknownCell = 2 };
+  const bim_map_server::OccupancyMap& map_;
+  std::vector<uint8_t> cls_;
+  double cos_yaw_, sin_yaw_;
+};
+
+}  // namespace ogm2pgbm

@@ -1,0 +1,100 @@
+#include "ogm2pgbm/ray_caster.h"
+
+#include <cmath>
+#include <limits>
+
+namespace ogm2pgbm {
+
+LaserSpec LaserSpec::fromFieldOfView(int beams, double fov_rad, double range_min, double range_max) {
+  LaserSpec s;
+  s.num_beams = beams;
+  s.range_min = range_min;
+  s.range_max = range_max;
+  const bool full_circle = fov_rad >= 2.0 * M_PI - 1e-9;
+  // A full circle has no duplicate last beam; a partial field of view includes both ends.
+  s.angle_increment = full_circle ? 2.0 * M_PI / beams : (beams > 1 ? fov_rad / (beams - 1) : 0.0);
+  s.angle_min = full_circle ? -M_PI : -fov_rad / 2.0;
+  return s;
+}
+
+RayCaster::RayCaster(const bim_map_server::OccupancyMap& map, int free_max, int occupied_min)
+    : map_(map), cls_(map.data.size()), cos_yaw_(std::cos(map.origin_yaw)), sin_yaw_(std::sin(map.origin_yaw)) {
+  for (size_t i = 0; i < map.data.size(); ++i) {
+    const int v = map.data[i];
+    cls_[i] = v >= occupied_min ? kOccupiedCell : (v >= 0 && v <= free_max ? kFreeCell : kUnknownCell);
+  }
+}
+
+RayResult RayCaster::cast(double x, double y, double angle, double max_range) const {
+  // Work in grid units: the map frame rotated by -origin_yaw, scaled by the resolution.
+  const double res = map_.resolution;
+  const double dx0 = x - map_.origin_x, dy0 = y - map_.origin_y;
+  const double gx = (cos_yaw_ * dx0 + sin_yaw_ * dy0) / res;
+  const double gy = (-sin_yaw_ * dx0 + cos_yaw_ * dy0) / res;
+  const double a = angle - map_.origin_yaw;
+  const double dx = std::cos(a), dy = std::sin(a);
+  const double max_t = max_range / res;  // in cells
+
+  int cx = static_cast<int>(std::floor(gx));
+  int cy = static_cast<int>(std::floor(gy));
+  if (!map_.inside(cx, cy)) return {0.0, RayEnd::kLeftMap};
+  const uint8_t c0 = cls_[map_.index(cx, cy)];
+  if (c0 == kOccupiedCell) return {0.0, RayEnd::kHit};
+  if (c0 == kUnknownCell) return {0.0, RayEnd::kUnknown};
+
+  const int step_x = dx > 0 ? 1 : -1;
+  const int step_y = dy > 0 ? 1 : -1;
+  const double inf = std::numeric_limits<double>::infinity();
+  const double t_delta_x = dx != 0.0 ? std::abs(1.0 / dx) : inf;
+  const double t_delta_y = dy != 0.0 ? std::abs(1.0 / dy) : inf;
+  double t_max_x = dx != 0.0 ? ((dx > 0 ? (cx + 1 - gx) : (gx - cx)) * t_delta_x) : inf;
+  double t_max_y = dy != 0.0 ? ((dy > 0 ? (cy + 1 - gy) : (gy - cy)) * t_delta_y) : inf;
+  const int w = map_.width, h = map_.height;
+  const uint8_t* cls = cls_.data();
+  while (true) {
+    double t;
+    if (t_max_x < t_max_y) {
+      t = t_max_x;
+      t_max_x += t_delta_x;
+      cx += step_x;
+    } else {
+      t = t_max_y;
+      t_max_y += t_delta_y;
+      cy += step_y;
+    }
+    if (t >= max_t) return {max_range, RayEnd::kMaxRange};
+    if (cx < 0 || cy < 0 || cx >= w || cy >= h) return {t * res, RayEnd::kLeftMap};
+    const uint8_t c = cls[static_cast<size_t>(cy) * w + cx];
+    if (c == kOccupiedCell) return {t * res, RayEnd::kHit};
+    if (c == kUnknownCell) return {t * res, RayEnd::kUnknown};
+  }
+}
+
+RayResult RayCaster::cast(double x, double y, double angle, double max_range, const std::vector<Disc>& discs) const {
+  RayResult r = cast(x, y, angle, max_range);
+  const double dx = std::cos(angle), dy = std::sin(angle);
+  for (const Disc& d : discs) {
+    // Nearest intersection of the ray with the circle, if it lies in front of the origin.
+    const double ox = x - d.x, oy = y - d.y;
+    const double c = ox * ox + oy * oy - d.radius * d.radius;
+    if (c <= 0.0) continue;  // origin inside the disc
+    const double b = ox * dx + oy * dy;
+    const double disc = b * b - c;
+    if (disc < 0.0) continue;
+    const double t = -b - std::sqrt(disc);
+    if (t > 0.0 && t < r.range) r = {t, RayEnd::kHit};
+  }
+  return r;
+}
+
+std::vector<RayResult> RayCaster::scan(double x, double y, double yaw, const LaserSpec& spec,
+                                       const std::vector<Disc>& discs) const {
+  std::vector<RayResult> out(spec.num_beams);
+  for (int i = 0; i < spec.num_beams; ++i) {
+    const double a = yaw + spec.angle(i);
+    out[i] = discs.empty() ? cast(x, y, a, spec.range_max) : cast(x, y, a, spec.range_max, discs);
+  }
+  return out;
+}
+
+}  // namespace ogm2pgbm

@@ -1,0 +1,171 @@
+#include "ogm2pgbm/submap_renderer.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+namespace ogm2pgbm {
+namespace {
+
+// A 2D rigid transform (the renderer only needs the planar part of the 3D poses).
+struct Pose2 {
+  double x = 0.0, y = 0.0, yaw = 0.0;
+  Eigen::Vector2d apply(const Eigen::Vector2d& p) const {
+    const double c = std::cos(yaw), s = std::sin(yaw);
+    return {x + c * p.x() - s * p.y(), y + s * p.x() + c * p.y()};
+  }
+  Pose2 inverse() const {
+    const double c = std::cos(yaw), s = std::sin(yaw);
+    return {-(c * x + s * y), s * x - c * y, -yaw};
+  }
+};
+
+Pose2 planar(const Rigid3& t) { return {t.translation.x(), t.translation.y(), t.yaw()}; }
+
+// One submap prepared for sampling.
+struct Source {
+  const Submap* submap;
+  Pose2 output_from_grid;
+  Pose2 grid_from_output;
+};
+
+double logOdds(double p) { return std::log(p / (1.0 - p)); }
+
+std::string name(const Submap& s) {
+  return "submap (" + std::to_string(s.id.trajectory_id) + ", " + std::to_string(s.id.submap_index) + ")";
+}
+
+void checkGrid(const Submap& s) {
+  const SubmapGrid& g = s.grid;
+  if (!(g.resolution > 0.0) || !std::isfinite(g.resolution) || !std::isfinite(g.max_x) || !std::isfinite(g.max_y))
+    throw std::invalid_argument(name(s) + ": grid resolution or limits invalid");
+  if (g.num_x_cells < 0 || g.num_y_cells < 0 ||
+      g.cells.size() != static_cast<size_t>(g.num_x_cells) * static_cast<size_t>(g.num_y_cells))
+    throw std::invalid_argument(name(s) + ": grid has " + std::to_string(g.cells.size()) + " cells for " +
+                                std::to_string(g.num_x_cells) + " x " + std::to_string(g.num_y_cells));
+}
+
+bool knownBoxEmpty(const SubmapGrid& g) {
+  return g.empty() || g.known_max_x < g.known_min_x || g.known_max_y < g.known_min_y;
+}
+
+// The corners of a submap's known cells, in the grid's local frame.
+std::vector<Eigen::Vector2d> knownCorners(const SubmapGrid& g) {
+  const int x0 = std::max(0, g.known_min_x), x1 = std::min(g.num_x_cells - 1, g.known_max_x);
+  const int y0 = std::max(0, g.known_min_y), y1 = std::min(g.num_y_cells - 1, g.known_max_y);
+  const double h = 0.5 * g.resolution;
+  const Eigen::Vector2d a = g.cellCenter(x0, y0), b = g.cellCenter(x1, y1);  // a: largest x and y
+  return {{a.x() + h, a.y() + h}, {b.x() - h, a.y() + h}, {a.x() + h, b.y() - h}, {b.x() - h, b.y() - h}};
+}
+
+}  // namespace
+
+bim_map_server::OccupancyMap renderSubmaps(const PoseGraphMap& map, const SubmapRenderOptions& options) {
+  std::vector<Source> sources;
+  double finest = std::numeric_limits<double>::infinity();
+  for (const Submap& s : map.submaps) {
+    if (!s.finished && !options.include_unfinished) continue;
+    checkGrid(s);
+    if (knownBoxEmpty(s.grid)) continue;
+    const Pose2 output_from_grid = planar(options.output_from_map * s.global_pose * s.local_pose.inverse());
+    if (!std::isfinite(output_from_grid.x) || !std::isfinite(output_from_grid.y) || !std::isfinite(output_from_grid.yaw))
+      throw std::invalid_argument(name(s) + ": pose is not finite");
+    sources.push_back({&s, output_from_grid, output_from_grid.inverse()});
+    finest = std::min(finest, s.grid.resolution);
+  }
+
+  RenderFrame frame;
+  if (options.frame) {
+    frame = *options.frame;
+    if (!(frame.resolution > 0.0) || frame.width <= 0 || frame.height <= 0)
+      throw std::invalid_argument("render frame needs resolution > 0 and a positive size");
+  } else {
+    frame.resolution = options.resolution > 0.0 ? options.resolution : (sources.empty() ? 0.05 : finest);
+    if (sources.empty()) {
+      frame.width = frame.height = 1;  // nothing observed: one unknown cell, still a valid map
+    } else {
+      double min_x = std::numeric_limits<double>::infinity(), min_y = min_x;
+      double max_x = -min_x, max_y = -min_x;
+      for (const Source& src : sources)
+        for (const Eigen::Vector2d& c : knownCorners(src.submap->grid)) {
+          const Eigen::Vector2d w = src.output_from_grid.apply(c);
+          min_x = std::min(min_x, w.x()), min_y = std::min(min_y, w.y());
+          max_x = std::max(max_x, w.x()), max_y = std::max(max_y, w.y());
+        }
+      // Origins on multiples of the resolution keep renderings of the same map cell-aligned. The
+      // tolerance keeps a bound that is a multiple up to rounding (-0.5000000000000001) from adding a cell.
+      constexpr double kSnapTolerance = 1e-6;  // cells
+      frame.origin_x = std::floor(min_x / frame.resolution + kSnapTolerance) * frame.resolution;
+      frame.origin_y = std::floor(min_y / frame.resolution + kSnapTolerance) * frame.resolution;
+      const double w = std::ceil((max_x - frame.origin_x) / frame.resolution - kSnapTolerance);
+      const double h = std::ceil((max_y - frame.origin_y) / frame.resolution - kSnapTolerance);
+      if (!(w * h <= static_cast<double>(options.max_cells)))
+        throw std::invalid_argument("rendering would need " + std::to_string(w) + " x " + std::to_string(h) +
+                                    " cells (more than max_cells " + std::to_string(options.max_cells) + ")");
+      frame.width = std::max(1, static_cast<int>(w));
+      frame.height = std::max(1, static_cast<int>(h));
+    }
+  }
+  if (static_cast<double>(frame.width) * frame.height > static_cast<double>(options.max_cells))
+    throw std::invalid_argument("rendering would need " + std::to_string(frame.width) + " x " +
+                                std::to_string(frame.height) + " cells (more than max_cells)");
+
+  bim_map_server::OccupancyMap out(frame.width, frame.height, frame.resolution, frame.origin_x, frame.origin_y);
+  out.origin_yaw = frame.origin_yaw;
+  const size_t n = static_cast<size_t>(frame.width) * frame.height;
+  std::vector<float> evidence(n, 0.f);
+  std::vector<uint8_t> observed(n, 0);
+  const Pose2 output_from_cells{frame.origin_x, frame.origin_y, frame.origin_yaw};  // cell grid frame -> output
+  const Pose2 cells_from_output = output_from_cells.inverse();
+  const double res = frame.resolution;
+
+  for (const Source& src : sources) {
+    const SubmapGrid& g = src.submap->grid;
+    // Output cells covered by this submap's known box (bounding box in output cell coordinates).
+    double lo_x = std::numeric_limits<double>::infinity(), lo_y = lo_x, hi_x = -lo_x, hi_y = -lo_x;
+    for (const Eigen::Vector2d& c : knownCorners(g)) {
+      const Eigen::Vector2d q = cells_from_output.apply(src.output_from_grid.apply(c)) / res;
+      lo_x = std::min(lo_x, q.x()), lo_y = std::min(lo_y, q.y());
+      hi_x = std::max(hi_x, q.x()), hi_y = std::max(hi_y, q.y());
+    }
+    // Clamped before the int conversion: a far-away submap must not overflow it.
+    auto cell = [](double v, int size) { return static_cast<int>(std::floor(std::clamp(v, -1.0, double(size)))); };
+    const int x0 = std::max(0, cell(lo_x, frame.width)), x1 = std::min(frame.width - 1, cell(hi_x, frame.width));
+    const int y0 = std::max(0, cell(lo_y, frame.height)), y1 = std::min(frame.height - 1, cell(hi_y, frame.height));
+    if (x0 > x1 || y0 > y1) continue;
+
+    const int k = std::max(1, static_cast<int>(std::ceil(res / g.resolution - 1e-9)));  // samples per axis
+    for (int y = y0; y <= y1; ++y) {
+      for (int x = x0; x <= x1; ++x) {
+        double best = -1.0;
+        for (int sy = 0; sy < k; ++sy) {
+          for (int sx = 0; sx < k; ++sx) {
+            const Eigen::Vector2d in_cells((x + (sx + 0.5) / k) * res, (y + (sy + 0.5) / k) * res);
+            const Eigen::Vector2d local = src.grid_from_output.apply(output_from_cells.apply(in_cells));
+            int xi, yi;
+            if (!g.cellIndex(local, &xi, &yi)) continue;
+            best = std::max(best, g.probability(xi, yi));
+          }
+        }
+        if (best < 0.0) continue;  // unknown in this submap
+        const double p = std::clamp(best, 1.0 - kMaxCorrespondenceCost, 1.0 - kMinCorrespondenceCost);
+        const size_t i = out.index(x, y);
+        evidence[i] += static_cast<float>(logOdds(p));
+        observed[i] = 1;
+      }
+    }
+  }
+
+  const double free_l = logOdds(options.free_threshold), occupied_l = logOdds(options.occupied_threshold);
+  for (size_t i = 0; i < n; ++i) {
+    if (!observed[i]) continue;
+    if (evidence[i] > occupied_l) out.data[i] = bim_map_server::kOccupied;
+    else if (evidence[i] < free_l) out.data[i] = bim_map_server::kFree;
+  }
+  return out;
+}
+
+}  // namespace ogm2pgbm
