@@ -98,6 +98,13 @@ if(CATKIN_ENABLE_TESTING)
   target_link_libraries(test_round_trip ogm2pgbm_core gtest_main)
   target_compile_definitions(test_round_trip PRIVATE ${OGM2PGBM_TEST_DEFINITIONS})
 
+  find_package(rostest REQUIRED)
+  add_rostest_gtest(test_bag_playback test/bag_playback.test test/test_bag_playback.cpp)
+  target_link_libraries(test_bag_playback ogm2pgbm_core ${catkin_LIBRARIES})
+  target_include_directories(test_bag_playback PRIVATE ${catkin_INCLUDE_DIRS})
+  target_compile_definitions(test_bag_playback PRIVATE ${OGM2PGBM_TEST_DEFINITIONS} OGM2PGBM_EXE="$<TARGET_FILE:ogm2pgbm>")
+  add_dependencies(test_bag_playback ogm2pgbm)
+
   catkin_add_gtest(test_point_cloud_compression test/test_point_cloud_compression.cpp)
   target_link_libraries(test_point_cloud_compression ogm2pgbm_core gtest_main)
 

@@ -26,4 +26,5 @@
   <build_depend>protobuf-dev</build_depend>
 
   <test_depend>gtest</test_depend>
+  <test_depend>rostest</test_depend>
 </package>

@@ -1,0 +1,83 @@
+// ogm2pgbm --bag: the bag plays with `rosbag play` and its scans are the ray casts from the ground truth.
+#include <geometry_msgs/PoseStamped.h>
+#include <gtest/gtest.h>
+#include <ros/ros.h>
+#include <sensor_msgs/LaserScan.h>
+#include <unistd.h>
+
+#include <cmath>
+#include <cstdlib>
+#include <filesystem>
+#include <map>
+#include <mutex>
+
+#include "bim_map_server/map_io.h"
+#include "ogm2pgbm/ray_caster.h"
+
+namespace {
+
+std::mutex g_mutex;
+std::map<double, sensor_msgs::LaserScan> g_scans;
+std::map<double, geometry_msgs::PoseStamped> g_truth;
+
+}  // namespace
+
+TEST(BagPlayback, ScansMatchRayCastingFromTheGroundTruth) {
+  const std::string map_yaml = std::string(SHARED_DATA_DIR) + "/ogm/OGM_empty.yaml";
+  const std::string dir = "/tmp/ogm2pgbm_bag_test_" + std::to_string(::getpid());
+  std::filesystem::create_directories(dir);
+  const std::string bag = dir + "/run.bag";
+  const std::string cmd = std::string(OGM2PGBM_EXE) + " " + map_yaml + " -o " + dir + "/m.pbstream --bag " + bag +
+                          " --fov 270 --beams 1081 --range-max 10 --quiet --no-preview";
+  ASSERT_EQ(std::system(cmd.c_str()), 0) << cmd;
+
+  ros::NodeHandle nh;
+  ros::Subscriber s1 = nh.subscribe<sensor_msgs::LaserScan>(
+      "/scan", 1000, boost::function<void(const sensor_msgs::LaserScan::ConstPtr&)>([](const sensor_msgs::LaserScan::ConstPtr& m) {
+        std::lock_guard<std::mutex> l(g_mutex);
+        g_scans[m->header.stamp.toSec()] = *m;
+      }));
+  ros::Subscriber s2 = nh.subscribe<geometry_msgs::PoseStamped>(
+      "/ground_truth", 1000,
+      boost::function<void(const geometry_msgs::PoseStamped::ConstPtr&)>([](const geometry_msgs::PoseStamped::ConstPtr& m) {
+        std::lock_guard<std::mutex> l(g_mutex);
+        g_truth[m->header.stamp.toSec()] = *m;
+      }));
+  ros::Duration(1.0).sleep();  // let the subscriptions connect before playing
+  const std::string play = "rosbag play -q -r 20 " + bag;
+  ASSERT_EQ(std::system(play.c_str()), 0) << play;
+  ros::Duration(1.0).sleep();
+
+  const bim_map_server::OccupancyMap map = bim_map_server::loadMap(map_yaml);
+  const ogm2pgbm::RayCaster caster(map);
+  std::lock_guard<std::mutex> l(g_mutex);
+  ASSERT_GT(g_scans.size(), 200u);
+  size_t compared = 0, beams = 0, mismatches = 0;
+  for (const auto& [t, scan] : g_scans) {
+    auto it = g_truth.find(t);
+    if (it == g_truth.end()) continue;
+    const auto& p = it->second.pose;
+    const double yaw = 2.0 * std::atan2(p.orientation.z, p.orientation.w);
+    ++compared;
+    for (size_t i = 0; i < scan.ranges.size(); ++i) {
+      const double a = yaw + scan.angle_min + i * scan.angle_increment;
+      const ogm2pgbm::RayResult r = caster.cast(p.position.x, p.position.y, a, scan.range_max);
+      const bool returned = r.hit() && r.range >= scan.range_min;
+      ++beams;
+      if (returned != std::isfinite(scan.ranges[i]) || (returned && std::abs(r.range - scan.ranges[i]) > 1e-4)) ++mismatches;
+    }
+  }
+  EXPECT_EQ(compared, g_scans.size());  // every scan has its ground truth with the same stamp
+  EXPECT_EQ(mismatches, 0u) << "of " << beams << " beams";
+  EXPECT_EQ(g_scans.begin()->second.ranges.size(), 1081u);
+  EXPECT_NEAR(g_scans.begin()->second.angle_min, -135.0 * M_PI / 180.0, 1e-6);
+  std::filesystem::remove_all(dir);
+}
+
+int main(int argc, char** argv) {
+  testing::InitGoogleTest(&argc, argv);
+  ros::init(argc, argv, "test_bag_playback");
+  ros::AsyncSpinner spinner(2);
+  spinner.start();
+  return RUN_ALL_TESTS();
+}
