@@ -1,0 +1,26 @@
+# Graph localizer parameters (defaults of LocalizerConfig; see the README table). Override any of them here
+# or with <param> in a launch file.
+voxel_filter_size: 0.05
+max_points: 400
+min_range: 0.1
+max_range: 30.0
+truncation: 0.15
+occupied_space_weight: 1.0
+translation_weight: 0.1
+rotation_weight: 0.1
+window_size: 30
+use_local_submap: true
+local_submap_weight: 0.5
+motion_filter_max_time_seconds: 0.5
+motion_filter_max_distance_meters: 0.05
+motion_filter_max_angle_radians: 0.0175
+linear_search_window: 1.0
+angular_search_window: 0.35
+min_score: 0.5
+global_localization_min_score: 0.6
+lost_score: 0.1
+lost_score_relative: 0.6
+lost_timeout: 2.0
+transform_tolerance: 0.1
+tf_max_translation_rate: 0.2
+tf_max_rotation_rate: 0.1

@@ -1,0 +1,77 @@
+// Tracks the robot's pose on a frozen pose-graph map: the localizer pipeline (preprocessing, motion filter,
+// Ceres matching against nearby frozen submaps and a local submap, sliding-window pose graph, tracking
+// monitor, branch-and-bound (re)initialization). ROS-free; the nodelet feeds it scans and odometry.
+#pragma once
+
+#include <memory>
+#include <optional>
+#include <string>
+
+#include "graph_localizer/fast_correlative_scan_matcher.h"
+#include "graph_localizer/frozen_map.h"
+#include "graph_localizer/localizer_config.h"
+
+namespace graph_localizer {
+
+enum class LocalizerState { kIdle, kInitializing, kTracking, kLost };
+const char* toString(LocalizerState s);
+
+struct LocalizerUpdate {
+  LocalizerState state = LocalizerState::kIdle;
+  bool has_pose = false;
+  bool new_node = false;    // the scan was matched and added to the window
+  Pose2 pose;               // robot in the map frame at the scan's time
+  Eigen::Matrix3d covariance = Eigen::Matrix3d::Identity();
+  double score = 0.0;       // tracking score of the last node, 0..1
+  std::string event;        // "initialized", "lost", "relocalized", ... (empty if nothing happened)
+};
+
+class GraphLocalizer {
+ public:
+  GraphLocalizer(std::shared_ptr<const FrozenMap> map, const LocalizerConfig& config);
+
+  // Starts from a pose (/initialpose, a hand-off): aligned by a local search (when `search`) and Ceres at the
+  // next scan.
+  void setPose(const Pose2& pose, bool search = true);
+  // Whole-map search at the next scans until a pose scores well enough.
+  void startGlobalLocalization();
+  // Back to idle (time went backwards: the bag looped).
+  void reset();
+
+  // One scan: `points` in the robot frame (base_link), `odom` the odometry pose of the robot at the scan time.
+  LocalizerUpdate addScan(double stamp, const std::vector<Eigen::Vector2d>& points, const Pose2& odom);
+
+  LocalizerState state() const { return state_; }
+  const LocalizerUpdate& last() const { return last_; }
+  const SlidingWindow& window() const { return window_; }
+  const FrozenMap& map() const { return *map_; }
+  const LocalSubmap& localSubmap() const { return local_submap_; }
+  const LocalizerConfig& config() const { return config_; }
+
+ private:
+  bool initialize(double stamp, const std::vector<Eigen::Vector2d>& points, const Pose2& odom, const Pose2& guess);
+  bool trySearch(double stamp, const std::vector<Eigen::Vector2d>& points, const Pose2& odom, bool global,
+                 const Pose2& center, double linear, double angular);
+  std::vector<MatchTarget> frozenTargets(const Pose2& pose) const;
+  double trackingScore(const Pose2& pose, const std::vector<Eigen::Vector2d>& points) const;
+  std::vector<Eigen::Vector2d> thin(const std::vector<Eigen::Vector2d>& points, size_t n) const;
+
+  std::shared_ptr<const FrozenMap> map_;
+  LocalizerConfig config_;
+  CeresScanMatcher ceres_;
+  FastCorrelativeScanMatcher search_;
+  SlidingWindow window_;
+  LocalSubmap local_submap_;
+  LocalizerState state_ = LocalizerState::kIdle;
+  std::optional<Pose2> pending_pose_;
+  bool pending_search_ = true;
+  bool global_ = false;
+  double last_search_stamp_ = -1e300;
+  double below_since_ = -1.0;  // stamp since which the score is below lost_score, < 0 when fine
+  double lost_since_ = -1.0;
+  double typical_score_ = 0.0;   // slow average of the score while tracking well
+  double typical_stamp_ = -1.0;
+  LocalizerUpdate last_;
+};
+
+}  // namespace graph_localizer

@@ -1,0 +1,54 @@
+// Every parameter of the graph localizer, with its default, in one place (ROS parameter names in brackets
+// where they differ; names follow Cartographer's where the concept is the same).
+#pragma once
+
+#include "graph_localizer/ceres_scan_matcher.h"
+#include "graph_localizer/fast_correlative_scan_matcher.h"
+#include "graph_localizer/local_submap.h"
+#include "graph_localizer/matching_grid.h"
+#include "graph_localizer/scan_preprocessor.h"
+#include "graph_localizer/sliding_window.h"
+
+namespace graph_localizer {
+
+struct LocalizerConfig {
+  ScanPreprocessorOptions scan;                  // min_range, max_range, voxel_filter_size, max_points
+  int search_max_points = 200;                   // points used by branch and bound (thinned from the scan)
+  MatchingGridOptions grid;                      // truncation, likelihood_sigma
+  CeresScanMatcherOptions ceres;                 // occupied_space_weight, translation_weight, rotation_weight
+  FastCorrelativeScanMatcherOptions search;      // linear/angular_search_window, min_score, branch_and_bound_depth
+  SlidingWindowOptions window;                   // window_size, odometry sigmas, match_loss_scale
+  LocalSubmapOptions local_submap;               // num_range_data, rebuild_every
+  bool use_local_submap = true;
+  double local_submap_weight = 0.5;              // relative to a frozen submap
+  // Scans are matched against the union of all frozen submaps fused into one grid at load time (true), or
+  // against the max_submaps_to_match nearest submaps one by one (false). A single submap knows only what was
+  // seen while it was built: where its walls end unobserved, matching it invents features (a wall "end" in a
+  // featureless corridor), which is one source of the pose jumps Cartographer users report.
+  bool match_fused_submaps = true;
+  int max_submaps_to_match = 2;                  // frozen submaps per scan when not fused, nearest first
+
+  // Motion filter (Cartographer's motion_filter): a scan becomes a node once the robot moved this far or this
+  // long since the last node; scans in between are covered by odometry.
+  double motion_filter_max_time_seconds = 0.5;
+  double motion_filter_max_distance_meters = 0.05;
+  double motion_filter_max_angle_radians = 0.0175;
+
+  // A match further than this from the odometry prediction is not trusted (no constraint for that node).
+  double max_correction_translation = 0.3;       // m
+  double max_correction_rotation = 0.26;         // rad
+
+  // Tracking monitor: score = fraction of scan points within inlier_distance of a wall of the frozen map.
+  // Lost = the score stays below max(lost_score, lost_score_relative x the typical score) for lost_timeout;
+  // the typical score is a slow average while tracking, so clutter that lowers the score everywhere does not
+  // read as lost, while a kidnapping (the score halves) does.
+  double inlier_distance = 0.08;                 // m
+  double lost_score = 0.1;
+  double lost_score_relative = 0.6;
+  double typical_score_time_constant = 20.0;     // s
+  double lost_timeout = 2.0;                     // s
+  double relocalization_period = 1.0;            // s between searches while initializing or lost
+  double lost_global_after = 10.0;               // s lost before whole-map searches start
+};
+
+}  // namespace graph_localizer

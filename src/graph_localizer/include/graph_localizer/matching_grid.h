@@ -1,0 +1,89 @@
+// A map grid prepared for scan matching: truncated signed distance to the walls for Ceres (bicubic), a hit
+// likelihood for scoring and branch and bound.
+#pragma once
+
+#include <ceres/cubic_interpolation.h>
+
+#include <cstdint>
+#include <memory>
+#include <vector>
+
+#include "bim_map_server/occupancy_map.h"
+#include "graph_localizer/pose2.h"
+#include "ogm2pgbm/pose_graph_map.h"
+
+namespace graph_localizer {
+
+struct MatchingGridOptions {
+  // Signed distances saturate smoothly (d' = t·tanh(d/t)) at this truncation [m]: scan points farther from
+  // any wall (furniture, people, clutter not in the BIM) stop pulling on the pose.
+  double truncation = 0.15;
+  // Width [m] of the hit likelihood exp(-d²/2σ²) used to score a pose (and by branch and bound).
+  double likelihood_sigma = 0.05;
+  // Cells with occupancy probability above this are walls.
+  double occupied_probability = 0.5;
+};
+
+// One grid in its own frame (`gridToWorld()` places it in the map frame). The signed distance is taken to the
+// boundary of the known free space, i.e. to the wall surfaces seen from the free side: positive in free
+// space, negative beyond it. Unobserved cells count as beyond: a submap knows only the first row of a wall, and
+// treating the unknown wall interior as free would give every wall a second surface one cell behind the first
+// (a local minimum that lets scans sink a cell into walls). Stored at cell centres, interpolated bicubically.
+// Scoring and branch and bound use the distance to wall cells instead (unknown space must not attract scans).
+class MatchingGrid {
+ public:
+  // `occupancy[y * width + x]`: 100 wall, 0 free, -1 unknown (treated as free: no wall there). Cell (0, 0)'s
+  // lower-left corner is at `origin` in the grid frame.
+  MatchingGrid(int width, int height, double resolution, const Eigen::Vector2d& origin,
+               const std::vector<int8_t>& occupancy, const Pose2& grid_to_world, const MatchingGridOptions& options);
+
+  static std::unique_ptr<MatchingGrid> fromSubmap(const ogm2pgbm::Submap& submap, const MatchingGridOptions& options);
+  static std::unique_ptr<MatchingGrid> fromOccupancyMap(const bim_map_server::OccupancyMap& map,
+                                                        const MatchingGridOptions& options);
+
+  // Truncated signed distance [m] at a point of the grid frame. Templated for Ceres' Jets.
+  template <typename T>
+  T signedDistance(const T& gx, const T& gy) const {
+    const T col = (gx - origin_.x()) / resolution_ - 0.5;
+    const T row = (gy - origin_.y()) / resolution_ - 0.5;
+    T value;
+    interpolator_->Evaluate(row, col, &value);
+    return value;
+  }
+  // Signed distance at a map-frame point (nearest cell, no interpolation).
+  double signedDistanceAt(const Eigen::Vector2d& world) const;
+  // Distance [m] from a map-frame point to the nearest wall cell's surface (nearest cell; 0 in walls; large
+  // outside the grid). What the tracking score counts inliers with.
+  double wallDistanceAt(const Eigen::Vector2d& world) const;
+  // Hit likelihood in [0, 1] at a map-frame point (nearest cell); 0 outside the grid.
+  double likelihoodAt(const Eigen::Vector2d& world) const;
+
+  const Pose2& gridToWorld() const { return grid_to_world_; }
+  const Pose2& worldToGrid() const { return world_to_grid_; }
+  int width() const { return width_; }
+  int height() const { return height_; }
+  double resolution() const { return resolution_; }
+  const Eigen::Vector2d& origin() const { return origin_; }
+  // Likelihood per cell (row-major, width x height) for branch and bound.
+  const std::vector<float>& likelihood() const { return likelihood_; }
+  // The grid's box in the map frame (axis-aligned bounds of its corners).
+  Eigen::Vector2d worldMin() const { return world_min_; }
+  Eigen::Vector2d worldMax() const { return world_max_; }
+  bool containsWorld(const Eigen::Vector2d& p) const;
+  size_t occupiedCells() const { return occupied_cells_; }
+
+ private:
+  int width_, height_;
+  double resolution_;
+  Eigen::Vector2d origin_;
+  Pose2 grid_to_world_, world_to_grid_;
+  std::vector<double> distance_;   // truncated signed distance per cell [m]
+  std::vector<float> wall_distance_;  // distance to the nearest wall cell [m]
+  std::vector<float> likelihood_;
+  std::unique_ptr<ceres::Grid2D<double, 1>> grid2d_;
+  std::unique_ptr<ceres::BiCubicInterpolator<ceres::Grid2D<double, 1>>> interpolator_;
+  Eigen::Vector2d world_min_, world_max_;
+  size_t occupied_cells_ = 0;
+};
+
+}  // namespace graph_localizer

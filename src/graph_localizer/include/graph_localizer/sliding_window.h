@@ -1,0 +1,75 @@
+// A small pose graph over the most recent nodes: odometry edges between consecutive nodes and match
+// constraints to the frozen submaps, optimized with robust losses (a fixed-lag smoother).
+#pragma once
+
+#include <Eigen/Core>
+#include <deque>
+#include <vector>
+
+#include "graph_localizer/pose2.h"
+
+namespace graph_localizer {
+
+struct SlidingWindowOptions {
+  int window_size = 30;                       // nodes kept; the oldest carries a prior from earlier windows
+  // Odometry noise per edge: a floor plus a share of the motion (wheel slip grows with distance and turns;
+  // conservative so that scans, not odometry, decide).
+  double odometry_translation_sigma = 0.005;  // m
+  double odometry_translation_sigma_per_meter = 0.1;
+  double odometry_rotation_sigma = 0.002;     // rad
+  double odometry_rotation_sigma_per_radian = 0.2;
+  // Robust loss on match constraints (Cauchy, in units of the constraint's standard deviation): a bad match
+  // (clutter, people) is down-weighted instead of dragging the window.
+  double match_loss_scale = 3.0;
+  int max_num_iterations = 10;
+};
+
+// A constraint from scan matching: the node's pose in a frozen submap's frame (the submap is fixed in the
+// map, so this places the node in the map), with the match's information matrix.
+struct MatchConstraint {
+  int submap_index = -1;        // index into FrozenMap::submaps(), -1 = the merged map
+  Pose2 submap_pose;            // frozen submap origin in the map frame
+  Pose2 relative_pose;          // node in the submap frame
+  Eigen::Matrix3d information = Eigen::Matrix3d::Zero();
+};
+
+struct WindowNode {
+  double stamp = 0.0;
+  Pose2 odom;   // odometry pose of the robot at `stamp`
+  Pose2 pose;   // estimate in the map frame (optimized)
+  std::vector<MatchConstraint> constraints;
+  std::vector<Eigen::Vector2d> points;  // the node's scan in the robot frame (for the local submap)
+  double score = 0.0;
+};
+
+class SlidingWindow {
+ public:
+  explicit SlidingWindow(const SlidingWindowOptions& options = {}) : options_(options) {}
+  void clear() {
+    nodes_.clear();
+    has_anchor_prior_ = false;
+  }
+  // Uncertainty of the first node (e.g. of the initial pose); later anchors inherit their marginal covariance.
+  void setAnchorCovariance(const Eigen::Matrix3d& covariance);
+  // Appends a node (its `pose` is the initial guess) and returns the node that left the window, if any.
+  bool add(WindowNode node, WindowNode* evicted);
+  // Optimizes the window; the oldest node is held by a prior (its pose and marginal covariance from the window
+  // before it became the oldest), which is how evicted nodes' information is kept: uncertainty that no
+  // constraint reduces (along a featureless corridor) keeps growing instead of being reset by a fixed anchor.
+  // Returns the covariance of the newest node's pose (x, y, yaw).
+  Eigen::Matrix3d optimize();
+  bool empty() const { return nodes_.empty(); }
+  size_t size() const { return nodes_.size(); }
+  const WindowNode& newest() const { return nodes_.back(); }
+  const std::deque<WindowNode>& nodes() const { return nodes_; }
+
+ private:
+  SlidingWindowOptions options_;
+  std::deque<WindowNode> nodes_;
+  bool has_anchor_prior_ = false;
+  Pose2 anchor_pose_;
+  Eigen::Matrix3d anchor_covariance_ = Eigen::Matrix3d::Identity();
+  Eigen::Matrix3d second_covariance_ = Eigen::Matrix3d::Identity();  // of nodes_[1]: the next anchor's prior
+};
+
+}  // namespace graph_localizer

@@ -1,0 +1,228 @@
+#include "graph_localizer/graph_localizer.h"
+
+#include <cmath>
+
+namespace graph_localizer {
+
+const char* toString(LocalizerState s) {
+  switch (s) {
+    case LocalizerState::kIdle: return "idle";
+    case LocalizerState::kInitializing: return "initializing";
+    case LocalizerState::kTracking: return "tracking";
+    case LocalizerState::kLost: return "lost";
+  }
+  return "?";
+}
+
+GraphLocalizer::GraphLocalizer(std::shared_ptr<const FrozenMap> map, const LocalizerConfig& config)
+    : map_(std::move(map)),
+      config_(config),
+      ceres_(config.ceres),
+      search_(map_->merged(), config.search),
+      window_(config.window),
+      local_submap_(config.local_submap, config.grid) {}
+
+void GraphLocalizer::setPose(const Pose2& pose, bool search) {
+  pending_pose_ = pose;
+  pending_search_ = search;
+  global_ = false;
+  state_ = LocalizerState::kInitializing;
+  last_search_stamp_ = -1e300;
+}
+
+void GraphLocalizer::startGlobalLocalization() {
+  pending_pose_.reset();
+  global_ = true;
+  state_ = LocalizerState::kInitializing;
+  last_search_stamp_ = -1e300;
+}
+
+void GraphLocalizer::reset() {
+  window_.clear();
+  local_submap_.clear();
+  pending_pose_.reset();
+  global_ = false;
+  state_ = LocalizerState::kIdle;
+  below_since_ = lost_since_ = -1.0;
+  typical_score_ = 0.0;
+  typical_stamp_ = -1.0;
+  last_ = LocalizerUpdate();
+}
+
+std::vector<Eigen::Vector2d> GraphLocalizer::thin(const std::vector<Eigen::Vector2d>& points, size_t n) const {
+  if (points.size() <= n) return points;
+  std::vector<Eigen::Vector2d> out;
+  out.reserve(n);
+  for (size_t k = 0; k < n; ++k) out.push_back(points[k * points.size() / n]);
+  return out;
+}
+
+std::vector<MatchTarget> GraphLocalizer::frozenTargets(const Pose2& pose) const {
+  std::vector<MatchTarget> targets;
+  if (config_.match_fused_submaps) {
+    targets.push_back({&map_->merged(), 1.0});
+  } else {
+    for (const FrozenSubmap* s : map_->submapsNear(pose.translation(), config_.max_submaps_to_match))
+      targets.push_back({s->grid.get(), 1.0});
+  }
+  return targets;
+}
+
+double GraphLocalizer::trackingScore(const Pose2& pose, const std::vector<Eigen::Vector2d>& points) const {
+  if (points.empty()) return 0.0;
+  size_t inliers = 0;
+  for (const auto& p : points) inliers += map_->merged().wallDistanceAt(pose * p) < config_.inlier_distance;
+  return static_cast<double>(inliers) / points.size();
+}
+
+bool GraphLocalizer::initialize(double stamp, const std::vector<Eigen::Vector2d>& points, const Pose2& odom,
+                                const Pose2& guess) {
+  const std::vector<MatchTarget> targets = frozenTargets(guess);
+  // Refine from the search's cell-accurate guess; a weak prior keeps it there if the scan is degenerate.
+  const ScanMatch m = ceres_.match(guess, guess, points, targets);
+  const double score = trackingScore(m.pose, points);
+  if (score < config_.lost_score) return false;
+  window_.clear();
+  local_submap_.clear();
+  WindowNode node;
+  node.stamp = stamp;
+  node.odom = odom;
+  node.pose = m.pose;
+  node.points = points;
+  node.score = score;
+  if (!targets.empty()) {
+    const FrozenSubmap* s = map_->submapsNear(m.pose.translation(), 1).front();
+    node.constraints.push_back({static_cast<int>(s - map_->submaps().data()), s->global_pose,
+                                s->global_pose.inverse() * m.pose, m.information});
+  }
+  window_.add(std::move(node), nullptr);
+  // Start as certain as the match says, but not more than a vague 10 cm / 3 degree prior allows.
+  const Eigen::Matrix3d vague = Eigen::Vector3d(1.0 / 0.01, 1.0 / 0.01, 1.0 / 0.0025).asDiagonal();
+  window_.setAnchorCovariance((m.information + vague).inverse());
+  state_ = LocalizerState::kTracking;
+  below_since_ = lost_since_ = -1.0;
+  pending_pose_.reset();
+  global_ = false;
+  last_.state = state_;
+  last_.has_pose = true;
+  last_.new_node = true;
+  last_.pose = m.pose;
+  last_.score = score;
+  last_.covariance = Eigen::Matrix3d::Identity() * 0.01;
+  return true;
+}
+
+bool GraphLocalizer::trySearch(double stamp, const std::vector<Eigen::Vector2d>& points, const Pose2& odom, bool global,
+                               const Pose2& center, double linear, double angular) {
+  last_search_stamp_ = stamp;
+  const std::vector<Eigen::Vector2d> few = thin(points, static_cast<size_t>(config_.search_max_points));
+  const CorrelativeMatch c = global ? search_.matchGlobal(few) : search_.match(center, linear, angular, few, config_.search.min_score);
+  if (!c.found) return false;
+  return initialize(stamp, points, odom, c.pose);
+}
+
+LocalizerUpdate GraphLocalizer::addScan(double stamp, const std::vector<Eigen::Vector2d>& points, const Pose2& odom) {
+  LocalizerUpdate& u = last_;
+  u.event.clear();
+  u.new_node = false;
+  if (points.empty()) {
+    u.event = "empty scan";
+    u.state = state_;
+    return u;
+  }
+
+  if (state_ == LocalizerState::kIdle) {
+    u.state = state_;
+    return u;
+  }
+
+  if (state_ == LocalizerState::kInitializing) {
+    bool ok = false;
+    if (pending_pose_) {
+      ok = pending_search_ ? trySearch(stamp, points, odom, false, *pending_pose_, config_.search.linear_search_window,
+                                       config_.search.angular_search_window)
+                           : initialize(stamp, points, odom, *pending_pose_);
+    } else if (global_ && stamp - last_search_stamp_ >= config_.relocalization_period) {
+      ok = trySearch(stamp, points, odom, true, Pose2(), 0.0, 0.0);
+    }
+    u.state = state_;
+    if (ok) u.event = "initialized";
+    return u;
+  }
+
+  // Tracking or lost: predict with odometry from the newest node.
+  const WindowNode& newest = window_.newest();
+  const Pose2 prediction = newest.pose * newest.odom.between(odom);
+  const Pose2 moved = newest.odom.between(odom);
+  const bool due = stamp - newest.stamp >= config_.motion_filter_max_time_seconds ||
+                   std::hypot(moved.x, moved.y) >= config_.motion_filter_max_distance_meters ||
+                   std::abs(moved.yaw) >= config_.motion_filter_max_angle_radians;
+  u.pose = prediction;
+  u.has_pose = true;
+  if (!due) {
+    u.state = state_;
+    return u;
+  }
+
+  std::vector<MatchTarget> targets = frozenTargets(prediction);
+  const auto near = map_->submapsNear(prediction.translation(), 1);
+  if (config_.use_local_submap && local_submap_.grid())
+    targets.push_back({local_submap_.grid(), config_.local_submap_weight});
+  const ScanMatch m = ceres_.match(prediction, prediction, points, targets);
+
+  WindowNode node;
+  node.stamp = stamp;
+  node.odom = odom;
+  node.points = points;
+  const Pose2 correction = prediction.between(m.pose);
+  const bool plausible = std::hypot(correction.x, correction.y) <= config_.max_correction_translation &&
+                         std::abs(correction.yaw) <= config_.max_correction_rotation;
+  node.pose = plausible ? m.pose : prediction;
+  if (plausible && !near.empty()) {
+    const FrozenSubmap* s = near.front();
+    node.constraints.push_back({static_cast<int>(s - map_->submaps().data()), s->global_pose,
+                                s->global_pose.inverse() * m.pose, m.information});
+  }
+  WindowNode evicted;
+  if (window_.add(std::move(node), &evicted) && config_.use_local_submap) local_submap_.insert(evicted.pose, evicted.points);
+  u.covariance = window_.optimize();
+  const WindowNode& now = window_.newest();
+  u.pose = now.pose;
+  u.new_node = true;
+  u.score = trackingScore(now.pose, points);
+
+  // Tracking monitor: the score is judged against what is typical here (clutter lowers it everywhere), with
+  // an absolute floor.
+  const double threshold = std::max(config_.lost_score, config_.lost_score_relative * typical_score_);
+  if (u.score >= threshold && state_ == LocalizerState::kTracking) {
+    const double dt = std::max(0.0, stamp - typical_stamp_);
+    const double a = typical_stamp_ < 0.0 ? 1.0 : 1.0 - std::exp(-dt / config_.typical_score_time_constant);
+    typical_score_ += a * (u.score - typical_score_);
+    typical_stamp_ = stamp;
+  }
+  if (u.score < threshold) {
+    if (below_since_ < 0.0) below_since_ = stamp;
+  } else {
+    below_since_ = -1.0;
+  }
+  if (state_ == LocalizerState::kTracking && below_since_ >= 0.0 && stamp - below_since_ > config_.lost_timeout) {
+    state_ = LocalizerState::kLost;
+    lost_since_ = stamp;
+    u.event = "lost";
+  } else if (state_ == LocalizerState::kLost) {
+    if (below_since_ < 0.0) {
+      state_ = LocalizerState::kTracking;
+      u.event = "recovered";
+    } else if (stamp - last_search_stamp_ >= config_.relocalization_period) {
+      // Search around the last pose first, the whole map once lost for long.
+      const bool global = stamp - lost_since_ > config_.lost_global_after;
+      if (trySearch(stamp, points, odom, global, now.pose, 2.0 * config_.search.linear_search_window, M_PI / 2)) {
+        u.event = "relocalized";
+      }
+    }
+  }
+  u.state = state_;
+  return u;
+}
+
+}  // namespace graph_localizer

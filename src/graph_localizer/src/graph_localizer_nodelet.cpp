@@ -1,0 +1,347 @@
+// The graph localizer on ROS: scans and odometry in, map -> odom, pose, status and markers out.
+#include <geometry_msgs/PoseWithCovarianceStamped.h>
+#include <message_filters/subscriber.h>
+#include <nav_msgs/OccupancyGrid.h>
+#include <nav_msgs/Path.h>
+#include <nodelet/nodelet.h>
+#include <ros/ros.h>
+#include <sensor_msgs/LaserScan.h>
+#include <std_msgs/Float32.h>
+#include <std_srvs/Empty.h>
+#include <tf2/utils.h>
+#include <tf2_geometry_msgs/tf2_geometry_msgs.h>
+#include <tf2_ros/buffer.h>
+#include <tf2_ros/message_filter.h>
+#include <tf2_ros/transform_broadcaster.h>
+#include <tf2_ros/transform_listener.h>
+
+#include <chrono>
+#include <memory>
+#include <mutex>
+#include <pluginlib/class_list_macros.hpp>
+
+#include "bim_map_server/ros_conversions.h"
+#include "graph_localizer/LocalizationStatus.h"
+#include "graph_localizer/graph_localizer.h"
+#include "graph_localizer/ros_params.h"
+#include "graph_localizer/scan_preprocessor.h"
+#include "graph_localizer/transform_smoother.h"
+#include "graph_localizer/visualization.h"
+
+namespace graph_localizer {
+
+namespace {
+
+Pose2 toPose2(const geometry_msgs::Transform& t) {
+  return {t.translation.x, t.translation.y, tf2::getYaw(t.rotation)};
+}
+Pose2 toPose2(const geometry_msgs::Pose& p) { return {p.position.x, p.position.y, tf2::getYaw(p.orientation)}; }
+geometry_msgs::Quaternion yawQuaternion(double yaw) {
+  geometry_msgs::Quaternion q;
+  q.z = std::sin(yaw / 2.0);
+  q.w = std::cos(yaw / 2.0);
+  return q;
+}
+
+}  // namespace
+
+class GraphLocalizerNodelet : public nodelet::Nodelet {
+ public:
+  void onInit() override {
+    ros::NodeHandle& nh = getNodeHandle();
+    ros::NodeHandle& pnh = getPrivateNodeHandle();
+    pnh.param<std::string>("map_frame", map_frame_, "map");
+    pnh.param<std::string>("odom_frame", odom_frame_, "odom");
+    pnh.param<std::string>("base_frame", base_frame_, "base_link");
+    pnh.param("transform_tolerance", transform_tolerance_, 0.1);
+    pnh.param("wait_for_handoff", wait_for_handoff_, false);
+    pnh.param("initial_pose_search", initial_pose_search_, true);
+    const LocalizerConfig config = readLocalizerConfig(pnh);
+    preprocessor_ = ScanPreprocessor(config.scan);
+    smoother_ = TransformSmoother(readSmootherOptions(pnh));
+
+    status_pub_ = nh.advertise<LocalizationStatus>("graph_localizer/status", 1, true);
+    pose_pub_ = nh.advertise<geometry_msgs::PoseWithCovarianceStamped>("graph_pose", 10, true);
+    markers_pub_ = nh.advertise<visualization_msgs::MarkerArray>("graph_localizer/markers", 1);
+    frozen_pub_ = nh.advertise<visualization_msgs::MarkerArray>("graph_localizer/frozen_map", 1, true);
+    map_pub_ = nh.advertise<nav_msgs::OccupancyGrid>("graph_localizer/map", 1, true);
+    path_pub_ = nh.advertise<nav_msgs::Path>("graph_localizer/path", 1);
+    timing_pub_ = nh.advertise<std_msgs::Float32>("graph_localizer/processing_time", 100);
+
+    std::string pbstream;
+    pnh.param<std::string>("pbstream", pbstream, "");
+    if (pbstream.empty()) {
+      publishStatus(ros::Time::now(), "no map: set ~pbstream to a .pbstream file");
+      NODELET_ERROR("graph_localizer: ~pbstream is not set; nothing to localize against");
+      return;
+    }
+    try {
+      map_ = FrozenMap::load(pbstream, config.grid);
+    } catch (const std::exception& e) {
+      publishStatus(ros::Time::now(), std::string("no map: ") + e.what());
+      NODELET_ERROR("graph_localizer: %s; the nodelet stays up without a map", e.what());
+      return;
+    }
+    localizer_ = std::make_unique<GraphLocalizer>(map_, config);
+    NODELET_INFO("graph_localizer: loaded %s: %zu finished submaps (%zu unfinished skipped), %zu nodes",
+                 pbstream.c_str(), map_->submaps().size(), map_->numSkippedUnfinished(), map_->nodePoses().size());
+    const ros::Time now = ros::Time::now();
+    map_pub_.publish(bim_map_server::toOccupancyGridMsg(map_->rendered(), map_frame_, now));
+    frozen_pub_.publish(frozenMapMarkers(*map_, map_frame_, now));
+    startPose();
+
+    tf_buffer_ = std::make_unique<tf2_ros::Buffer>(ros::Duration(30.0));
+    tf_listener_ = std::make_unique<tf2_ros::TransformListener>(*tf_buffer_, nh);
+    scan_sub_.subscribe(nh, "scan", 20);
+    scan_filter_ = std::make_unique<tf2_ros::MessageFilter<sensor_msgs::LaserScan>>(scan_sub_, *tf_buffer_, odom_frame_, 20, nh);
+    scan_filter_->registerCallback(&GraphLocalizerNodelet::onScan, this);
+    scan_filter_->registerFailureCallback(
+        [this](const sensor_msgs::LaserScan::ConstPtr& s, tf2_ros::filter_failure_reasons::FilterFailureReason) {
+          NODELET_WARN_THROTTLE(5.0, "graph_localizer: dropped a scan (frame '%s', t=%.3f): no transform to '%s' yet",
+                                s->header.frame_id.c_str(), s->header.stamp.toSec(), odom_frame_.c_str());
+        });
+    initial_pose_sub_ = nh.subscribe("initialpose", 2, &GraphLocalizerNodelet::onInitialPose, this);
+    handoff_sub_ = nh.subscribe("handoff/pose", 2, &GraphLocalizerNodelet::onHandoff, this);
+    gmcl_status_sub_ = nh.subscribe("gmcl/status", 2, &GraphLocalizerNodelet::onGmclStatus, this);
+    global_srv_ = nh.advertiseService("graph_localizer/global_localization", &GraphLocalizerNodelet::onGlobal, this);
+  }
+
+ private:
+  // The pose to start from: the initial_pose_* parameters, else global localization (unless waiting for
+  // GMCL's hand-off).
+  void startPose() {
+    ros::NodeHandle& pnh = getPrivateNodeHandle();
+    double x, y, a;
+    if (pnh.getParam("initial_pose_x", x) && pnh.getParam("initial_pose_y", y)) {
+      pnh.param("initial_pose_a", a, 0.0);
+      localizer_->setPose(Pose2(x, y, a), initial_pose_search_);
+      NODELET_INFO("graph_localizer: starting at initial pose (%.2f, %.2f, %.2f)", x, y, a);
+    } else if (!wait_for_handoff_) {
+      localizer_->startGlobalLocalization();
+      NODELET_INFO("graph_localizer: no initial pose: global localization");
+    } else {
+      NODELET_INFO("graph_localizer: waiting for a hand-off (handoff/pose) or /initialpose");
+    }
+  }
+
+  void onScan(const sensor_msgs::LaserScan::ConstPtr& scan) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    const auto t0 = std::chrono::steady_clock::now();
+    const ros::Time stamp = scan->header.stamp;
+    if (!last_stamp_.isZero() && stamp + ros::Duration(0.5) < last_stamp_) {
+      // Time went backwards (a bag looping): forget everything, as AMCL does.
+      NODELET_WARN("graph_localizer: time jumped back from %.3f to %.3f; resetting", last_stamp_.toSec(), stamp.toSec());
+      tf_buffer_->clear();
+      localizer_->reset();
+      smoother_.clear();
+      path_.poses.clear();
+      publishing_tf_ = false;
+      startPose();
+      last_stamp_ = stamp;
+      return;
+    }
+    last_stamp_ = stamp;
+    Pose2 laser_in_base, odom;
+    try {
+      laser_in_base = toPose2(tf_buffer_->lookupTransform(base_frame_, scan->header.frame_id, stamp).transform);
+      odom = toPose2(tf_buffer_->lookupTransform(odom_frame_, base_frame_, stamp).transform);
+    } catch (const tf2::TransformException& e) {
+      NODELET_WARN_THROTTLE(5.0, "graph_localizer: skipping scan at t=%.3f: %s", stamp.toSec(), e.what());
+      return;
+    }
+    ScanStats stats;
+    const auto points = preprocessor_.process(scan->ranges, scan->angle_min, scan->angle_increment, scan->range_min,
+                                              scan->range_max, laser_in_base, &stats);
+    if (points.empty()) {
+      NODELET_WARN_THROTTLE(5.0, "graph_localizer: scan at t=%.3f has no valid return (%zu beams, %zu NaN/inf, %zu out of range)",
+                            stamp.toSec(), stats.beams, stats.invalid, stats.out_of_range);
+      return;
+    }
+    const LocalizerState before = localizer_->state();
+    const LocalizerUpdate u = localizer_->addScan(stamp.toSec(), points, odom);
+    if (!u.event.empty() && u.event != "empty scan")
+      NODELET_INFO("graph_localizer: %s at t=%.3f (score %.2f, pose %.2f %.2f %.2f)", u.event.c_str(), stamp.toSec(),
+                   u.score, u.pose.x, u.pose.y, u.pose.yaw);
+    if (u.state == LocalizerState::kTracking && u.has_pose) {
+      publishPose(stamp, u);
+      publishTransform(stamp, u.pose, odom, before != LocalizerState::kTracking);
+    } else if (publishing_tf_) {
+      publishing_tf_ = false;  // lost: leave map -> odom to GMCL
+      smoother_.clear();
+    }
+    const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+    std_msgs::Float32 timing;
+    timing.data = static_cast<float>(ms);
+    if (u.new_node || u.state != LocalizerState::kTracking) timing_pub_.publish(timing);
+    if (u.state != last_published_state_ || publishing_tf_ != last_published_tf_ ||
+        (stamp - last_status_stamp_).toSec() > 0.5)
+      publishStatus(stamp, u.event);
+    if ((stamp - last_markers_stamp_).toSec() > 0.5) {
+      markers_pub_.publish(windowMarkers(*localizer_, map_frame_, stamp, statusText(u)));
+      path_pub_.publish(path_);
+      last_markers_stamp_ = stamp;
+    }
+  }
+
+  void publishPose(const ros::Time& stamp, const LocalizerUpdate& u) {
+    geometry_msgs::PoseWithCovarianceStamped p;
+    p.header.stamp = stamp;
+    p.header.frame_id = map_frame_;
+    p.pose.pose.position.x = u.pose.x;
+    p.pose.pose.position.y = u.pose.y;
+    p.pose.pose.orientation = yawQuaternion(u.pose.yaw);
+    // AMCL's layout: x, y in [0], [1], [6], [7]; yaw in [35].
+    const int idx[3] = {0, 1, 5};
+    for (int r = 0; r < 3; ++r)
+      for (int c = 0; c < 3; ++c) p.pose.covariance[idx[r] * 6 + idx[c]] = u.covariance(r, c);
+    pose_pub_.publish(p);
+    if (u.new_node) {
+      geometry_msgs::PoseStamped ps;
+      ps.header = p.header;
+      ps.pose = p.pose.pose;
+      path_.header = p.header;
+      path_.poses.push_back(ps);
+      if (path_.poses.size() > 5000) path_.poses.erase(path_.poses.begin(), path_.poses.begin() + 1000);
+    }
+  }
+
+  // map -> odom, only while GMCL does not publish it; starts from GMCL's last transform after a hand-off.
+  void publishTransform(const ros::Time& stamp, const Pose2& robot, const Pose2& odom, bool just_localized) {
+    if (gmcl_publishing_tf_) {
+      publishing_tf_ = false;
+      return;
+    }
+    if (!publishing_tf_) {
+      smoother_.clear();
+      if (handoff_pending_) {
+        // Continue from what GMCL published, so the switch does not jump.
+        try {
+          smoother_.reset(toPose2(tf_buffer_->lookupTransform(map_frame_, odom_frame_, ros::Time(0)).transform));
+        } catch (const tf2::TransformException&) {
+        }
+      }
+      handoff_pending_ = false;
+      publishing_tf_ = true;
+    } else if (just_localized && jump_on_next_fix_) {
+      smoother_.clear();  // an /initialpose from the user: jump there
+    }
+    jump_on_next_fix_ = false;
+    const double dt = last_tf_stamp_.isZero() ? 0.025 : std::max(0.0, (stamp - last_tf_stamp_).toSec());
+    last_tf_stamp_ = stamp;
+    const Pose2 m = smoother_.step(robot, odom, dt);
+    geometry_msgs::TransformStamped t;
+    t.header.stamp = stamp + ros::Duration(transform_tolerance_);
+    t.header.frame_id = map_frame_;
+    t.child_frame_id = odom_frame_;
+    t.transform.translation.x = m.x;
+    t.transform.translation.y = m.y;
+    t.transform.rotation = yawQuaternion(m.yaw);
+    tf_broadcaster_.sendTransform(t);
+  }
+
+  std::string statusText(const LocalizerUpdate& u) const {
+    char buf[160];
+    std::snprintf(buf, sizeof(buf), "graph_localizer: %s%s, score %.2f", toString(u.state),
+                  publishing_tf_ ? " (publishing map->odom)" : "", u.score);
+    return buf;
+  }
+
+  void publishStatus(const ros::Time& stamp, const std::string& message) {
+    LocalizationStatus s;
+    s.header.stamp = stamp;
+    s.header.frame_id = map_frame_;
+    s.localizer = "graph_localizer";
+    s.message = message;
+    s.publishing_tf = publishing_tf_;
+    last_published_tf_ = publishing_tf_;
+    if (localizer_) {
+      const LocalizerUpdate& u = localizer_->last();
+      switch (localizer_->state()) {
+        case LocalizerState::kIdle: s.state = LocalizationStatus::IDLE; break;
+        case LocalizerState::kInitializing: s.state = LocalizationStatus::INITIALIZING; break;
+        case LocalizerState::kTracking: s.state = LocalizationStatus::TRACKING; break;
+        case LocalizerState::kLost: s.state = LocalizationStatus::LOST; break;
+      }
+      s.match_score = static_cast<float>(u.score);
+      s.pose.pose.position.x = u.pose.x;
+      s.pose.pose.position.y = u.pose.y;
+      s.pose.pose.orientation = yawQuaternion(u.pose.yaw);
+      last_published_state_ = localizer_->state();
+    } else {
+      s.state = LocalizationStatus::IDLE;
+    }
+    last_status_stamp_ = stamp;
+    status_pub_.publish(s);
+  }
+
+  bool poseInMapFrame(const geometry_msgs::PoseWithCovarianceStamped& msg, const char* what) {
+    if (msg.header.frame_id != map_frame_ && !(msg.header.frame_id.empty() && map_frame_ == "map")) {
+      NODELET_WARN("graph_localizer: ignoring %s in frame '%s' (expected '%s')", what, msg.header.frame_id.c_str(),
+                   map_frame_.c_str());
+      return false;
+    }
+    const auto& p = msg.pose.pose;
+    if (!std::isfinite(p.position.x) || !std::isfinite(p.position.y) || !std::isfinite(tf2::getYaw(p.orientation))) {
+      NODELET_WARN("graph_localizer: ignoring %s with a non-finite pose", what);
+      return false;
+    }
+    return true;
+  }
+
+  void onInitialPose(const geometry_msgs::PoseWithCovarianceStamped::ConstPtr& msg) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    if (!poseInMapFrame(*msg, "/initialpose")) return;
+    localizer_->setPose(toPose2(msg->pose.pose), initial_pose_search_);
+    jump_on_next_fix_ = true;
+    NODELET_INFO("graph_localizer: /initialpose (%.2f, %.2f, %.2f): relocalizing", msg->pose.pose.position.x,
+                 msg->pose.pose.position.y, tf2::getYaw(msg->pose.pose.orientation));
+    publishStatus(msg->header.stamp.isZero() ? ros::Time::now() : msg->header.stamp, "relocalizing at /initialpose");
+  }
+
+  void onHandoff(const geometry_msgs::PoseWithCovarianceStamped::ConstPtr& msg) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    if (!poseInMapFrame(*msg, "hand-off pose")) return;
+    localizer_->setPose(toPose2(msg->pose.pose), true);
+    handoff_pending_ = true;
+    NODELET_INFO("graph_localizer: hand-off from GMCL at (%.2f, %.2f, %.2f)", msg->pose.pose.position.x,
+                 msg->pose.pose.position.y, tf2::getYaw(msg->pose.pose.orientation));
+    publishStatus(msg->header.stamp, "aligning the hand-off pose");
+  }
+
+  void onGmclStatus(const LocalizationStatus::ConstPtr& msg) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    gmcl_publishing_tf_ = msg->publishing_tf;
+  }
+
+  bool onGlobal(std_srvs::Empty::Request&, std_srvs::Empty::Response&) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    if (localizer_) localizer_->startGlobalLocalization();
+    return localizer_ != nullptr;
+  }
+
+  std::string map_frame_, odom_frame_, base_frame_;
+  double transform_tolerance_ = 0.1;
+  bool wait_for_handoff_ = false, initial_pose_search_ = true;
+  std::shared_ptr<FrozenMap> map_;
+  std::unique_ptr<GraphLocalizer> localizer_;
+  ScanPreprocessor preprocessor_;
+  TransformSmoother smoother_;
+  std::mutex mutex_;
+  std::unique_ptr<tf2_ros::Buffer> tf_buffer_;
+  std::unique_ptr<tf2_ros::TransformListener> tf_listener_;
+  tf2_ros::TransformBroadcaster tf_broadcaster_;
+  message_filters::Subscriber<sensor_msgs::LaserScan> scan_sub_;
+  std::unique_ptr<tf2_ros::MessageFilter<sensor_msgs::LaserScan>> scan_filter_;
+  ros::Subscriber initial_pose_sub_, handoff_sub_, gmcl_status_sub_;
+  ros::Publisher status_pub_, pose_pub_, markers_pub_, frozen_pub_, map_pub_, path_pub_, timing_pub_;
+  ros::ServiceServer global_srv_;
+  ros::Time last_stamp_, last_tf_stamp_, last_status_stamp_, last_markers_stamp_;
+  LocalizerState last_published_state_ = LocalizerState::kIdle;
+  nav_msgs::Path path_;
+  bool last_published_tf_ = false;
+  bool publishing_tf_ = false, gmcl_publishing_tf_ = false, handoff_pending_ = false, jump_on_next_fix_ = false;
+};
+
+}  // namespace graph_localizer
+
+PLUGINLIB_EXPORT_CLASS(graph_localizer::GraphLocalizerNodelet, nodelet::Nodelet)

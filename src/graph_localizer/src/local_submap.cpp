@@ -1,0 +1,44 @@
+#include "graph_localizer/local_submap.h"
+
+#include "ogm2pgbm/submap_builder.h"
+
+namespace graph_localizer {
+
+void LocalSubmap::clear() {
+  scans_.clear();
+  since_rebuild_ = 0;
+  grid_.reset();
+}
+
+void LocalSubmap::insert(const Pose2& pose, const std::vector<Eigen::Vector2d>& points) {
+  std::vector<Eigen::Vector2d> kept;
+  for (const auto& p : points)
+    if (p.norm() <= options_.max_range) kept.push_back(p);
+  scans_.emplace_back(pose, std::move(kept));
+  while (static_cast<int>(scans_.size()) > options_.num_range_data) scans_.pop_front();
+  if (++since_rebuild_ >= options_.rebuild_every && static_cast<int>(scans_.size()) >= options_.rebuild_every) rebuild();
+}
+
+void LocalSubmap::rebuild() {
+  since_rebuild_ = 0;
+  std::vector<ogm2pgbm::RangeData> data;
+  Eigen::Vector2d lo = scans_.front().first.translation(), hi = lo;
+  for (const auto& [pose, pts] : scans_) {
+    ogm2pgbm::RangeData d;
+    d.origin = pose.translation();
+    for (const auto& p : pts) d.returns.push_back(pose * p);
+    lo = lo.cwiseMin(d.origin);
+    hi = hi.cwiseMax(d.origin);
+    for (const auto& r : d.returns) lo = lo.cwiseMin(r), hi = hi.cwiseMax(r);
+    data.push_back(std::move(d));
+  }
+  // Cartographer's insertion (hits, and misses along every beam) with its default probabilities.
+  ogm2pgbm::ProbabilityGridBuilder builder(options_.resolution, lo, hi, 0.55, 0.49);
+  for (const auto& d : data) builder.insert(d);
+  ogm2pgbm::Submap submap;
+  submap.grid = builder.finish();
+  if (submap.grid.empty()) return;
+  grid_ = MatchingGrid::fromSubmap(submap, grid_options_);
+}
+
+}  // namespace graph_localizer

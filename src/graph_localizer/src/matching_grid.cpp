@@ -1,0 +1,121 @@
+#include "graph_localizer/matching_grid.h"
+
+#include <algorithm>
+#include <cmath>
+#include <opencv2/imgproc.hpp>
+
+namespace graph_localizer {
+
+MatchingGrid::MatchingGrid(int width, int height, double resolution, const Eigen::Vector2d& origin,
+                           const std::vector<int8_t>& occupancy, const Pose2& grid_to_world,
+                           const MatchingGridOptions& options)
+    : width_(width), height_(height), resolution_(resolution), origin_(origin), grid_to_world_(grid_to_world),
+      world_to_grid_(grid_to_world.inverse()) {
+  // Between cell centres: free cells' distance to the nearest cell that is not known free, and the other
+  // cells' distance to the nearest free cell; the boundary lies half a cell from either centre. Separately,
+  // every cell's distance to the nearest wall cell.
+  cv::Mat1b free(height, width), not_free(height, width), not_wall(height, width);
+  size_t free_cells = 0;
+  for (int y = 0; y < height; ++y)
+    for (int x = 0; x < width; ++x) {
+      const int8_t v = occupancy[static_cast<size_t>(y) * width + x];
+      const bool w = v >= 50, f = v >= 0 && v < 50;
+      free(y, x) = f ? 255 : 0;
+      not_free(y, x) = f ? 0 : 255;
+      not_wall(y, x) = w ? 0 : 255;
+      occupied_cells_ += w;
+      free_cells += f;
+    }
+  const size_t n_cells = static_cast<size_t>(width) * height;
+  const float far = static_cast<float>(width + height);
+  auto distances = [&](const cv::Mat1b& from, bool any_zero) {
+    cv::Mat1f d;
+    if (any_zero) cv::distanceTransform(from, d, cv::DIST_L2, cv::DIST_MASK_PRECISE);
+    else d = cv::Mat1f(height, width, far);
+    return d;
+  };
+  const cv::Mat1f to_boundary = distances(free, free_cells < n_cells);  // from free cells to not-free
+  const cv::Mat1f to_free = distances(not_free, free_cells > 0);        // from not-free cells to free
+  const cv::Mat1f to_wall = distances(not_wall, occupied_cells_ > 0);
+
+  const double t = options.truncation;
+  const double inv2s2 = 1.0 / (2.0 * options.likelihood_sigma * options.likelihood_sigma);
+  distance_.resize(n_cells);
+  wall_distance_.resize(n_cells);
+  likelihood_.resize(n_cells);
+  for (int y = 0; y < height; ++y)
+    for (int x = 0; x < width; ++x) {
+      const size_t i = static_cast<size_t>(y) * width + x;
+      const double d = free(y, x) ? (to_boundary(y, x) - 0.5) * resolution : -(to_free(y, x) - 0.5) * resolution;
+      distance_[i] = t * std::tanh(d / t);
+      const double dw = not_wall(y, x) ? std::max(0.0, (to_wall(y, x) - 0.5) * resolution) : 0.0;
+      wall_distance_[i] = static_cast<float>(dw);
+      likelihood_[i] = static_cast<float>(std::exp(-dw * dw * inv2s2));
+    }
+  grid2d_.reset(new ceres::Grid2D<double, 1>(distance_.data(), 0, height, 0, width));
+  interpolator_.reset(new ceres::BiCubicInterpolator<ceres::Grid2D<double, 1>>(*grid2d_));
+
+  world_min_ = Eigen::Vector2d::Constant(1e300);
+  world_max_ = Eigen::Vector2d::Constant(-1e300);
+  for (const auto& c : {origin, Eigen::Vector2d(origin.x() + width * resolution, origin.y()),
+                        Eigen::Vector2d(origin.x(), origin.y() + height * resolution),
+                        Eigen::Vector2d(origin.x() + width * resolution, origin.y() + height * resolution)}) {
+    const Eigen::Vector2d w = grid_to_world * c;
+    world_min_ = world_min_.cwiseMin(w);
+    world_max_ = world_max_.cwiseMax(w);
+  }
+}
+
+std::unique_ptr<MatchingGrid> MatchingGrid::fromSubmap(const ogm2pgbm::Submap& submap, const MatchingGridOptions& options) {
+  const ogm2pgbm::SubmapGrid& g = submap.grid;
+  // Cartographer's layout: x_idx runs along -y from max, y_idx along -x. Our lattice: x along +x, y along +y.
+  const int width = g.num_y_cells, height = g.num_x_cells;
+  std::vector<int8_t> occ(static_cast<size_t>(width) * height, -1);
+  for (int yi = 0; yi < g.num_y_cells; ++yi)
+    for (int xi = 0; xi < g.num_x_cells; ++xi) {
+      const double p = g.probability(xi, yi);
+      if (p < 0.0) continue;
+      const int x = width - 1 - yi, y = height - 1 - xi;
+      occ[static_cast<size_t>(y) * width + x] = p > options.occupied_probability ? 100 : 0;
+    }
+  const Eigen::Vector2d origin(g.max_x - width * g.resolution, g.max_y - height * g.resolution);
+  const ogm2pgbm::Rigid3 to_world = submap.global_pose * submap.local_pose.inverse();
+  const Pose2 grid_to_world(to_world.translation.x(), to_world.translation.y(), to_world.yaw());
+  return std::make_unique<MatchingGrid>(width, height, g.resolution, origin, occ, grid_to_world, options);
+}
+
+std::unique_ptr<MatchingGrid> MatchingGrid::fromOccupancyMap(const bim_map_server::OccupancyMap& map,
+                                                             const MatchingGridOptions& options) {
+  return std::make_unique<MatchingGrid>(map.width, map.height, map.resolution, Eigen::Vector2d::Zero(), map.data,
+                                        Pose2(map.origin_x, map.origin_y, map.origin_yaw), options);
+}
+
+bool MatchingGrid::containsWorld(const Eigen::Vector2d& p) const {
+  const Eigen::Vector2d g = world_to_grid_ * p - origin_;
+  return g.x() >= 0 && g.y() >= 0 && g.x() < width_ * resolution_ && g.y() < height_ * resolution_;
+}
+
+double MatchingGrid::signedDistanceAt(const Eigen::Vector2d& world) const {
+  const Eigen::Vector2d g = world_to_grid_ * world - origin_;
+  const int x = std::clamp(static_cast<int>(std::floor(g.x() / resolution_)), 0, width_ - 1);
+  const int y = std::clamp(static_cast<int>(std::floor(g.y() / resolution_)), 0, height_ - 1);
+  return distance_[static_cast<size_t>(y) * width_ + x];
+}
+
+double MatchingGrid::wallDistanceAt(const Eigen::Vector2d& world) const {
+  const Eigen::Vector2d g = world_to_grid_ * world - origin_;
+  const int x = static_cast<int>(std::floor(g.x() / resolution_));
+  const int y = static_cast<int>(std::floor(g.y() / resolution_));
+  if (x < 0 || y < 0 || x >= width_ || y >= height_) return 1e9;
+  return wall_distance_[static_cast<size_t>(y) * width_ + x];
+}
+
+double MatchingGrid::likelihoodAt(const Eigen::Vector2d& world) const {
+  const Eigen::Vector2d g = world_to_grid_ * world - origin_;
+  const int x = static_cast<int>(std::floor(g.x() / resolution_));
+  const int y = static_cast<int>(std::floor(g.y() / resolution_));
+  if (x < 0 || y < 0 || x >= width_ || y >= height_) return 0.0;
+  return likelihood_[static_cast<size_t>(y) * width_ + x];
+}
+
+}  // namespace graph_localizer

@@ -1,0 +1,63 @@
+#include "graph_localizer/ros_params.h"
+
+namespace graph_localizer {
+
+namespace {
+template <class T>
+void get(const ros::NodeHandle& nh, const std::string& name, T* value) {
+  nh.param(name, *value, *value);
+}
+}  // namespace
+
+LocalizerConfig readLocalizerConfig(const ros::NodeHandle& p) {
+  LocalizerConfig c;
+  get(p, "min_range", &c.scan.min_range);
+  get(p, "max_range", &c.scan.max_range);
+  get(p, "voxel_filter_size", &c.scan.voxel_filter_size);
+  get(p, "max_points", &c.scan.max_points);
+  get(p, "search_max_points", &c.search_max_points);
+  get(p, "truncation", &c.grid.truncation);
+  get(p, "likelihood_sigma", &c.grid.likelihood_sigma);
+  get(p, "occupied_space_weight", &c.ceres.occupied_space_weight);
+  get(p, "translation_weight", &c.ceres.translation_weight);
+  get(p, "rotation_weight", &c.ceres.rotation_weight);
+  get(p, "max_num_iterations", &c.ceres.max_num_iterations);
+  get(p, "point_sigma", &c.ceres.point_sigma);
+  get(p, "branch_and_bound_depth", &c.search.branch_and_bound_depth);
+  get(p, "linear_search_window", &c.search.linear_search_window);
+  get(p, "angular_search_window", &c.search.angular_search_window);
+  get(p, "min_score", &c.search.min_score);
+  get(p, "global_localization_min_score", &c.search.global_localization_min_score);
+  get(p, "window_size", &c.window.window_size);
+  get(p, "odometry_translation_sigma", &c.window.odometry_translation_sigma);
+  get(p, "odometry_translation_sigma_per_meter", &c.window.odometry_translation_sigma_per_meter);
+  get(p, "odometry_rotation_sigma", &c.window.odometry_rotation_sigma);
+  get(p, "odometry_rotation_sigma_per_radian", &c.window.odometry_rotation_sigma_per_radian);
+  get(p, "match_loss_scale", &c.window.match_loss_scale);
+  get(p, "use_local_submap", &c.use_local_submap);
+  get(p, "local_submap_weight", &c.local_submap_weight);
+  get(p, "local_submap_num_range_data", &c.local_submap.num_range_data);
+  get(p, "match_fused_submaps", &c.match_fused_submaps);
+  get(p, "max_submaps_to_match", &c.max_submaps_to_match);
+  get(p, "motion_filter_max_time_seconds", &c.motion_filter_max_time_seconds);
+  get(p, "motion_filter_max_distance_meters", &c.motion_filter_max_distance_meters);
+  get(p, "motion_filter_max_angle_radians", &c.motion_filter_max_angle_radians);
+  get(p, "max_correction_translation", &c.max_correction_translation);
+  get(p, "max_correction_rotation", &c.max_correction_rotation);
+  get(p, "inlier_distance", &c.inlier_distance);
+  get(p, "lost_score", &c.lost_score);
+  get(p, "lost_score_relative", &c.lost_score_relative);
+  get(p, "lost_timeout", &c.lost_timeout);
+  get(p, "relocalization_period", &c.relocalization_period);
+  get(p, "lost_global_after", &c.lost_global_after);
+  return c;
+}
+
+TransformSmootherOptions readSmootherOptions(const ros::NodeHandle& p) {
+  TransformSmootherOptions o;
+  get(p, "tf_max_translation_rate", &o.max_translation_rate);
+  get(p, "tf_max_rotation_rate", &o.max_rotation_rate);
+  return o;
+}
+
+}  // namespace graph_localizer

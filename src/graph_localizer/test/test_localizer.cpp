@@ -1,0 +1,149 @@
+// The localizer pipeline on simulated runs: tracking accuracy, determinism, lost detection, relocalization.
+#include <gtest/gtest.h>
+
+#include "graph_localizer/graph_localizer.h"
+#include "ogm2pgbm/motion.h"
+#include "test_world.h"
+
+using namespace graph_localizer;
+
+namespace {
+
+struct SimRun {
+  std::vector<Pose2> truth, odom;
+  std::vector<double> stamps;
+};
+
+// A loop through both rooms at 1 m/s, scans at 40 Hz, odometry with drift.
+SimRun simulateRun(uint64_t seed) {
+  std::vector<Eigen::Vector2d> waypoints = {{2.0, 2.0}, {5.0, 2.0}, {5.0, 6.0}, {8.0, 6.0}, {12.0, 7.5},
+                                            {12.0, 1.5}, {8.0, 1.0}, {7.0, 6.0}, {3.0, 7.0}, {5.0, 6.0},
+                                            {5.0, 3.5}, {2.0, 2.5}};
+  std::vector<Eigen::Vector2d> line;
+  for (size_t i = 0; i + 1 < waypoints.size(); ++i) {
+    const Eigen::Vector2d a = waypoints[i], b = waypoints[i + 1];
+    const int n = static_cast<int>((b - a).norm() / 0.01);
+    for (int k = 0; k < n; ++k) line.push_back(a + (b - a) * (static_cast<double>(k) / n));
+  }
+  ogm2pgbm::WaypointOptions wo;
+  wo.spacing = 0.025;  // 1 m/s at 40 Hz
+  wo.smoothing_window = 1.0;
+  wo.max_yaw_step = 0.05;
+  std::vector<ogm2pgbm::Pose2D> poses = ogm2pgbm::decimateByDistance(line, wo);
+  ogm2pgbm::OdometryNoise noise;
+  noise.alpha1 = 0.05;
+  noise.alpha2 = 0.01;
+  noise.alpha3 = 0.05;
+  noise.alpha4 = 0.01;
+  noise.seed = seed;
+  const auto odom = ogm2pgbm::simulateOdometry(poses, noise);
+  SimRun r;
+  for (size_t i = 0; i < poses.size(); ++i) {
+    r.truth.emplace_back(poses[i].x, poses[i].y, poses[i].yaw);
+    r.odom.emplace_back(odom[i].x, odom[i].y, odom[i].yaw);
+    r.stamps.push_back(0.025 * i);
+  }
+  return r;
+}
+
+struct World {
+  bim_map_server::OccupancyMap map = test::building();
+  std::shared_ptr<FrozenMap> frozen = test::frozenMap(map);
+  ogm2pgbm::RayCaster caster{map};
+};
+
+World& world() {
+  static World w;
+  return w;
+}
+
+struct Tracked {
+  std::vector<Pose2> poses;
+  double rmse = 0.0, max_error = 0.0, rmse_yaw = 0.0;
+};
+
+Tracked track(const SimRun& run, const LocalizerConfig& config, uint64_t noise_seed) {
+  GraphLocalizer loc(world().frozen, config);
+  loc.setPose(run.truth.front(), false);
+  std::mt19937 rng(noise_seed);
+  Tracked t;
+  double se = 0.0, sy = 0.0;
+  for (size_t i = 0; i < run.truth.size(); ++i) {
+    const auto points = test::scanAt(world().caster, run.truth[i], &rng, 0.01);
+    const LocalizerUpdate u = loc.addScan(run.stamps[i], points, run.odom[i]);
+    EXPECT_TRUE(u.has_pose);
+    t.poses.push_back(u.pose);
+    const double e = u.pose.distanceTo(run.truth[i]);
+    se += e * e;
+    sy += std::pow(normalizeAngle(u.pose.yaw - run.truth[i].yaw), 2);
+    t.max_error = std::max(t.max_error, e);
+  }
+  t.rmse = std::sqrt(se / run.truth.size());
+  t.rmse_yaw = std::sqrt(sy / run.truth.size());
+  return t;
+}
+
+}  // namespace
+
+TEST(GraphLocalizer, TracksASimulatedRunWithinTwoCentimetres) {
+  const SimRun run = simulateRun(7);
+  ASSERT_GT(run.truth.size(), 1000u);
+  const Tracked t = track(run, LocalizerConfig{}, 3);
+  // Odometry alone drifts by decimetres over this run; the localizer stays on the walls.
+  double odom_final = (run.truth.front() * run.odom.front().between(run.odom.back())).distanceTo(run.truth.back());
+  std::printf("tracking RMSE %.2f cm (max %.2f cm), yaw RMSE %.3f deg; odometry end error %.1f cm\n", 100 * t.rmse,
+              100 * t.max_error, t.rmse_yaw * 180 / M_PI, 100 * odom_final);
+  EXPECT_GT(odom_final, 0.05);
+  EXPECT_LT(t.rmse, 0.02);
+  EXPECT_LT(t.max_error, 0.08);
+  EXPECT_LT(t.rmse_yaw, 0.3 * M_PI / 180);
+}
+
+TEST(GraphLocalizer, IsDeterministicForTheSameInput) {
+  const SimRun run = simulateRun(11);
+  SimRun shorter = run;
+  shorter.truth.resize(400);
+  shorter.odom.resize(400);
+  shorter.stamps.resize(400);
+  const Tracked a = track(shorter, LocalizerConfig{}, 5);
+  const Tracked b = track(shorter, LocalizerConfig{}, 5);
+  ASSERT_EQ(a.poses.size(), b.poses.size());
+  for (size_t i = 0; i < a.poses.size(); ++i) {
+    ASSERT_EQ(a.poses[i].x, b.poses[i].x) << i;
+    ASSERT_EQ(a.poses[i].y, b.poses[i].y) << i;
+    ASSERT_EQ(a.poses[i].yaw, b.poses[i].yaw) << i;
+  }
+}
+
+TEST(GraphLocalizer, LocalizesGloballyWithoutAnInitialPose) {
+  GraphLocalizer loc(world().frozen, LocalizerConfig{});
+  loc.startGlobalLocalization();
+  const Pose2 truth(10.5, 6.0, -2.5);
+  LocalizerUpdate u;
+  for (int i = 0; i < 5 && loc.state() != LocalizerState::kTracking; ++i)
+    u = loc.addScan(1.0 * i, test::scanAt(world().caster, truth), Pose2());
+  ASSERT_EQ(loc.state(), LocalizerState::kTracking);
+  EXPECT_LT(u.pose.distanceTo(truth), 0.03);
+}
+
+TEST(GraphLocalizer, ReportsLostAfterAKidnappingAndRelocalizes) {
+  LocalizerConfig config;
+  config.lost_global_after = 2.0;
+  GraphLocalizer loc(world().frozen, config);
+  const Pose2 start(3.0, 2.0, 0.4);
+  loc.setPose(start, false);
+  double t = 0.0;
+  for (int i = 0; i < 20; ++i, t += 0.1) loc.addScan(t, test::scanAt(world().caster, start), Pose2());
+  ASSERT_EQ(loc.state(), LocalizerState::kTracking);
+  // Carried to the other room: odometry says it did not move.
+  const Pose2 elsewhere(11.0, 6.5, -1.0);
+  bool lost = false;
+  LocalizerUpdate u;
+  for (int i = 0; i < 200 && !(lost && loc.state() == LocalizerState::kTracking); ++i, t += 0.1) {
+    u = loc.addScan(t, test::scanAt(world().caster, elsewhere), Pose2());
+    lost |= loc.state() == LocalizerState::kLost;
+  }
+  EXPECT_TRUE(lost);
+  ASSERT_EQ(loc.state(), LocalizerState::kTracking);
+  EXPECT_LT(u.pose.distanceTo(elsewhere), 0.05);
+}
