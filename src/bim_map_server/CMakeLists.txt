@@ -24,7 +24,7 @@ generate_messages(DEPENDENCIES std_msgs)
 
 catkin_package(
   INCLUDE_DIRS include
-  LIBRARIES bim_map_server_core
+  LIBRARIES bim_map_server_core bim_map_server_ros
   CATKIN_DEPENDS roscpp nav_msgs std_msgs visualization_msgs message_runtime
   DEPENDS OpenCV
 )
@@ -35,10 +35,15 @@ target_include_directories(bim_map_server_core PUBLIC include ${OpenCV_INCLUDE_D
 target_link_libraries(bim_map_server_core PUBLIC ${OpenCV_LIBS} yaml-cpp PRIVATE nlohmann_json::nlohmann_json)
 set_target_properties(bim_map_server_core PROPERTIES POSITION_INDEPENDENT_CODE ON)
 
-# The nodelet and the ROS message conversions.
-add_library(bim_map_server_nodelet src/map_server_nodelet.cpp src/ros_conversions.cpp)
+# ROS message conversions (OccupancyGrid, room markers), shared with the localizers' nodelets.
+add_library(bim_map_server_ros src/ros_conversions.cpp)
+target_include_directories(bim_map_server_ros PUBLIC include ${catkin_INCLUDE_DIRS})
+target_link_libraries(bim_map_server_ros PUBLIC bim_map_server_core ${catkin_LIBRARIES})
+
+# The nodelet.
+add_library(bim_map_server_nodelet src/map_server_nodelet.cpp)
 target_include_directories(bim_map_server_nodelet PUBLIC include ${catkin_INCLUDE_DIRS})
-target_link_libraries(bim_map_server_nodelet bim_map_server_core ${catkin_LIBRARIES})
+target_link_libraries(bim_map_server_nodelet bim_map_server_ros ${catkin_LIBRARIES})
 add_dependencies(bim_map_server_nodelet ${PROJECT_NAME}_generate_messages_cpp)
 
 # ifc2ogm: the launcher is configured with the tools' interpreter and the module's source folder.
@@ -48,7 +53,7 @@ configure_file(scripts/ifc2ogm.in ${CMAKE_CURRENT_BINARY_DIR}/ifc2ogm @ONLY)
 install(PROGRAMS ${CMAKE_CURRENT_BINARY_DIR}/ifc2ogm DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
 install(PROGRAMS scripts/benchmark_ifc2ogm.py DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
 
-install(TARGETS bim_map_server_core bim_map_server_nodelet
+install(TARGETS bim_map_server_core bim_map_server_ros bim_map_server_nodelet
   ARCHIVE DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
   LIBRARY DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
   RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
@@ -63,7 +68,7 @@ if(CATKIN_ENABLE_TESTING)
   target_compile_definitions(test_map_io PRIVATE SHARED_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/../../../shared/data")
 
   add_rostest_gtest(test_map_server_nodelet test/map_server_nodelet.test test/test_map_server_nodelet.cpp)
-  target_link_libraries(test_map_server_nodelet bim_map_server_nodelet bim_map_server_core ${catkin_LIBRARIES})
+  target_link_libraries(test_map_server_nodelet bim_map_server_ros ${catkin_LIBRARIES})
   add_dependencies(test_map_server_nodelet ${PROJECT_NAME}_generate_messages_cpp)
 
   # ifc2ogm's pytest suite, run with the tools' interpreter; results land beside the gtest results.

@@ -11,9 +11,12 @@ void LocalSubmap::clear() {
 }
 
 void LocalSubmap::insert(const Pose2& pose, const std::vector<Eigen::Vector2d>& points) {
-  std::vector<Eigen::Vector2d> kept;
+  std::vector<Eigen::Vector2d> near;
   for (const auto& p : points)
-    if (p.norm() <= options_.max_range) kept.push_back(p);
+    if (p.norm() <= options_.max_range) near.push_back(p);
+  std::vector<Eigen::Vector2d> kept;
+  const size_t m = static_cast<size_t>(std::max(1, options_.max_points));
+  for (size_t k = 0; k < std::min(m, near.size()); ++k) kept.push_back(near[k * near.size() / std::min(m, near.size())]);
   scans_.emplace_back(pose, std::move(kept));
   while (static_cast<int>(scans_.size()) > options_.num_range_data) scans_.pop_front();
   if (++since_rebuild_ >= options_.rebuild_every && static_cast<int>(scans_.size()) >= options_.rebuild_every) rebuild();

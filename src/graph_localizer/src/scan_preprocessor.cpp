@@ -45,14 +45,16 @@ std::vector<Eigen::Vector2d> ScanPreprocessor::process(const std::vector<float>&
       filtered = *cloud;
     }
     // VoxelGrid orders points by voxel index; sort by bearing so thinning keeps an even angular spread.
-    std::vector<Eigen::Vector2d> pts;
-    pts.reserve(filtered.size());
-    for (const auto& p : filtered) pts.emplace_back(p.x, p.y);
-    std::sort(pts.begin(), pts.end(), [](const Eigen::Vector2d& a, const Eigen::Vector2d& b) {
-      const double ta = std::atan2(a.y(), a.x()), tb = std::atan2(b.y(), b.x());
-      if (ta != tb) return ta < tb;
-      return a.squaredNorm() < b.squaredNorm();
+    std::vector<std::pair<double, Eigen::Vector2d>> by_bearing;
+    by_bearing.reserve(filtered.size());
+    for (const auto& p : filtered) by_bearing.emplace_back(std::atan2(p.y, p.x), Eigen::Vector2d(p.x, p.y));
+    std::sort(by_bearing.begin(), by_bearing.end(), [](const auto& a, const auto& b) {
+      if (a.first != b.first) return a.first < b.first;
+      return a.second.squaredNorm() < b.second.squaredNorm();
     });
+    std::vector<Eigen::Vector2d> pts;
+    pts.reserve(by_bearing.size());
+    for (const auto& bp : by_bearing) pts.push_back(bp.second);
     const size_t n = pts.size(), m = static_cast<size_t>(std::max(1, options_.max_points));
     if (n <= m) {
       out = std::move(pts);

@@ -115,7 +115,7 @@ Eigen::Matrix3d SlidingWindow::optimize() {
   if (n == 1 && !any_match && !has_anchor_prior_) return cov;
 
   ceres::Solver::Options so;
-  so.linear_solver_type = ceres::DENSE_QR;
+  so.linear_solver_type = ceres::SPARSE_NORMAL_CHOLESKY;  // a chain: sparse beats dense beyond a few nodes
   so.max_num_iterations = options_.max_num_iterations;
   so.num_threads = 1;
   so.logging_type = ceres::SILENT;
@@ -124,15 +124,31 @@ Eigen::Matrix3d SlidingWindow::optimize() {
   for (size_t i = 0; i < n; ++i) nodes_[i].pose = Pose2(x[i][0], x[i][1], normalizeAngle(x[i][2]));
 
   // Marginal covariances of the newest node (the answer) and of the second-oldest (the next anchor's prior).
-  ceres::Covariance::Options co;
-  co.algorithm_type = ceres::DENSE_SVD;
-  co.null_space_rank = -1;
-  ceres::Covariance covariance(co);
+  // The anchor prior makes the problem full rank, so the sparse QR (fast on this chain) works; the SVD is
+  // the fallback for the rank-deficient start without a prior.
   const double* newest = x[n - 1].data();
   const double* second = x[std::min<size_t>(1, n - 1)].data();
   std::vector<std::pair<const double*, const double*>> blocks{{newest, newest}};
   if (second != newest) blocks.emplace_back(second, second);
-  if (!problem.IsParameterBlockConstant(const_cast<double*>(newest)) && covariance.Compute(blocks, &problem)) {
+  ceres::Covariance::Options co;
+  co.algorithm_type = has_anchor_prior_ ? ceres::SPARSE_QR : ceres::DENSE_SVD;
+  co.null_space_rank = -1;
+  ceres::Covariance covariance(co);
+  bool computed = !problem.IsParameterBlockConstant(const_cast<double*>(newest)) && covariance.Compute(blocks, &problem);
+  if (!computed && co.algorithm_type == ceres::SPARSE_QR) {
+    co.algorithm_type = ceres::DENSE_SVD;
+    ceres::Covariance dense(co);
+    computed = dense.Compute(blocks, &problem);
+    if (computed) {
+      double c[9];
+      dense.GetCovarianceBlock(newest, newest, c);
+      cov = Eigen::Map<Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>(c);
+      dense.GetCovarianceBlock(second, second, c);
+      second_covariance_ = Eigen::Map<Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>(c) + Eigen::Matrix3d::Identity() * 1e-9;
+    }
+    return cov;
+  }
+  if (computed) {
     double c[9];
     covariance.GetCovarianceBlock(newest, newest, c);
     cov = Eigen::Map<Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>(c);

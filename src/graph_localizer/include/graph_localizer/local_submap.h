@@ -12,10 +12,11 @@
 namespace graph_localizer {
 
 struct LocalSubmapOptions {
-  int num_range_data = 40;       // scans it holds (Cartographer's submaps.num_range_data)
-  int rebuild_every = 10;        // new scans before the grid is rebuilt
+  int num_range_data = 30;       // scans it holds (Cartographer's submaps.num_range_data)
+  int rebuild_every = 15;        // new scans before the grid is rebuilt
   double resolution = 0.05;      // m
-  double max_range = 8.0;        // m; farther returns are left out of the local submap
+  double max_range = 6.0;        // m; farther returns are left out of the local submap
+  int max_points = 150;          // per scan, evenly thinned
 };
 
 class LocalSubmap {
