@@ -9,6 +9,7 @@
 #include <limits>
 #include <unistd.h>
 
+#include "ogm2pgbm/parallel.h"
 #include "ogm2pgbm/pbstream_validator.h"
 #include "ogm2pgbm/point_cloud_compression.h"
 #include "pbstream.pb.h"  // generated from proto/pbstream.proto
@@ -86,6 +87,15 @@ std::string gzip(const std::string& data, const std::string& path) {
   return out;
 }
 
+// One message serialized and gzip-compressed: a record's payload.
+std::string compressRecord(const google::protobuf::Message& message, const char* what, const std::string& path) {
+  if (message.ByteSizeLong() > static_cast<size_t>(std::numeric_limits<int>::max()))
+    fail(path, std::string(what) + " record exceeds protobuf's 2 GiB message limit");
+  std::string serialized;
+  if (!message.SerializeToString(&serialized)) fail(path, std::string("cannot serialize the ") + what + " record");
+  return gzip(serialized, path);
+}
+
 // Serializes, compresses and appends one record (size, then payload) to the stream.
 class RecordWriter {
  public:
@@ -94,11 +104,11 @@ class RecordWriter {
   }
 
   void write(const google::protobuf::Message& message, const char* what) {
-    if (message.ByteSizeLong() > static_cast<size_t>(std::numeric_limits<int>::max()))
-      fail(path_, std::string(what) + " record exceeds protobuf's 2 GiB message limit");
-    std::string serialized;
-    if (!message.SerializeToString(&serialized)) fail(path_, std::string("cannot serialize the ") + what + " record");
-    const std::string compressed = gzip(serialized, path_);
+    writeCompressed(compressRecord(message, what, path_), what);
+  }
+
+  // A record compressed beforehand (submaps are compressed in parallel, written in order).
+  void writeCompressed(const std::string& compressed, const char* what) {
     writeU64(compressed.size());
     out_->write(compressed.data(), static_cast<std::streamsize>(compressed.size()));
     if (!*out_) fail(path_, std::string("write failed at the ") + what + " record (disk full?)");
@@ -173,7 +183,11 @@ void writeRecords(const PoseGraphMap& map, std::ofstream* out, const std::string
     writer.write(data, "trajectory builder options");
   }
 
-  for (const Submap& s : map.submaps) {
+  // Submap grids are most of a large map's bytes: serialize and compress them on all cores, write in order.
+  std::vector<std::string> submap_records(map.submaps.size());
+  std::vector<std::string> submap_errors(map.submaps.size());
+  parallelFor(map.submaps.size(), 0, [&](size_t k) {
+    const Submap& s = map.submaps[k];
     pb::SerializedData data;
     pb::Submap* ps = data.mutable_submap();
     ps->mutable_submap_id()->set_trajectory_id(s.id.trajectory_id);
@@ -183,7 +197,16 @@ void writeRecords(const PoseGraphMap& map, std::ofstream* out, const std::string
     s2->set_num_range_data(s.num_range_data);
     s2->set_finished(s.finished);
     toProto(s.grid, s2->mutable_grid());
-    writer.write(data, "submap");
+    try {
+      submap_records[k] = compressRecord(data, "submap", path);
+    } catch (const std::exception& e) {
+      submap_errors[k] = e.what();
+    }
+  });
+  for (size_t k = 0; k < submap_records.size(); ++k) {
+    if (!submap_errors[k].empty()) throw PbstreamError(submap_errors[k]);
+    writer.writeCompressed(submap_records[k], "submap");
+    std::string().swap(submap_records[k]);
   }
 
   for (const TrajectoryNode& n : map.nodes) {

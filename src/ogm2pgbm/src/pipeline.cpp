@@ -4,6 +4,7 @@
 #include <chrono>
 #include <cmath>
 #include <map>
+#include <unordered_map>
 #include <stdexcept>
 
 #include "ogm2pgbm/motion.h"
@@ -133,13 +134,49 @@ Ogm2PgbmResult Ogm2PgbmPipeline::run(const bim_map_server::OccupancyMap& map) co
   r.times = timesAlongPath(r.poses, options_.speed, options_.angular_speed, options_.start_time);
   stage("waypoints");
 
-  // 4. Ray-cast scans at every pose.
+  // Nodes: every pose, or (full-circle sensor) the poses farther than 0.9 spacing from every earlier node.
+  const bool full_circle = options_.sensor.num_beams * options_.sensor.angle_increment >= 2.0 * M_PI - 1e-6;
+  std::vector<size_t> node_segment_starts;
+  {
+    const double cell = 0.9 * options_.waypoints.spacing;
+    std::unordered_map<int64_t, std::vector<size_t>> grid;  // hash cell -> node positions
+    auto key = [](int64_t gx, int64_t gy) { return (gx << 32) ^ (gy & 0xffffffff); };
+    size_t seg = 0;
+    for (size_t i = 0; i < r.poses.size(); ++i) {
+      const bool segment_start = seg < r.segment_starts.size() && r.segment_starts[seg] == i;
+      bool redundant = false;
+      const int64_t gx = static_cast<int64_t>(std::floor(r.poses[i].x / cell));
+      const int64_t gy = static_cast<int64_t>(std::floor(r.poses[i].y / cell));
+      if (full_circle && options_.skip_redundant_scans && !segment_start) {
+        for (int64_t ox = -1; ox <= 1 && !redundant; ++ox)
+          for (int64_t oy = -1; oy <= 1 && !redundant; ++oy) {
+            auto it = grid.find(key(gx + ox, gy + oy));
+            if (it == grid.end()) continue;
+            for (size_t j : it->second)
+              if (std::hypot(r.poses[j].x - r.poses[i].x, r.poses[j].y - r.poses[i].y) < cell) {
+                redundant = true;
+                break;
+              }
+          }
+      }
+      if (segment_start) {
+        node_segment_starts.push_back(r.node_poses.size());
+        ++seg;
+      }
+      if (redundant) continue;
+      grid[key(gx, gy)].push_back(i);
+      r.node_poses.push_back(i);
+    }
+  }
+
+  // 4. Ray-cast scans at every node.
   const RayCaster caster(map, options_.free_space.free_max, options_.free_space.occupied_min);
-  r.scans.resize(r.poses.size());
+  const size_t n = r.node_poses.size();
+  r.scans.resize(n);
   std::atomic<size_t> done{0};
-  const size_t n = r.poses.size();
-  parallelFor(n, options_.threads, [&](size_t i) {
-    r.scans[i] = caster.scan(r.poses[i].x, r.poses[i].y, r.poses[i].yaw, options_.sensor);
+  parallelFor(n, options_.threads, [&](size_t k) {
+    const Pose2D& p = r.poses[r.node_poses[k]];
+    r.scans[k] = caster.scan(p.x, p.y, p.yaw, options_.sensor);
     const size_t d = ++done;
     if (progress_ && d % 500 == 0) report("ray casting", static_cast<double>(d) / n);
   });
@@ -148,13 +185,13 @@ Ogm2PgbmResult Ogm2PgbmPipeline::run(const bim_map_server::OccupancyMap& map) co
   // 5. Submaps, nodes and constraints.
   report("submaps", 0.0);
   SubmapBuildInput in;
-  in.poses = r.poses;
-  in.segment_starts = r.segment_starts;
+  for (size_t k = 0; k < n; ++k) in.poses.push_back(r.poses[r.node_poses[k]]);
+  in.segment_starts = node_segment_starts;
   in.scans.resize(n);
   in.node_points.resize(n);
   in.timestamps.resize(n);
   parallelFor(n, options_.threads, [&](size_t i) {
-    in.scans[i] = toRangeData(r.poses[i], options_.sensor, r.scans[i]);
+    in.scans[i] = toRangeData(in.poses[i], options_.sensor, r.scans[i]);
     std::vector<Eigen::Vector3f> pts;
     for (size_t b = 0; b < r.scans[i].size(); ++b)
       if (r.scans[i][b].hit() && r.scans[i][b].range >= options_.sensor.range_min) {
@@ -163,7 +200,7 @@ Ogm2PgbmResult Ogm2PgbmPipeline::run(const bim_map_server::OccupancyMap& map) co
                          static_cast<float>(r.scans[i][b].range * std::sin(a)), 0.0f);
       }
     in.node_points[i] = voxelFilter(pts, options_.node_voxel_size);
-    in.timestamps[i] = toUniversalTicks(r.times[i]);
+    in.timestamps[i] = toUniversalTicks(r.times[r.node_poses[i]]);
   });
   SubmapOptions submap_options = options_.submaps;
   if (submap_options.resolution <= 0.0) submap_options.resolution = std::max(map.resolution, options_.min_auto_resolution);

@@ -48,9 +48,9 @@ cv::Mat3b renderPreview(const bim_map_server::OccupancyMap& map, const Ogm2PgbmR
     }
     cv::polylines(img, corners, true, submap_colours[k % 4], std::max(1, scale / 2), cv::LINE_AA);
   }
-  // Path, coloured by progress; no line across jumps between free-space parts.
+  // Path, coloured by progress (no line across jumps between free-space parts); nodes as dots.
   const size_t n = result.poses.size();
-  size_t seg = 0;
+  size_t seg = 0, node = 0;
   for (size_t i = 0; i < n; ++i) {
     while (seg + 1 < result.segment_starts.size() && result.segment_starts[seg + 1] <= i) ++seg;
     const double t = n > 1 ? static_cast<double>(i) / (n - 1) : 0.0;
@@ -59,10 +59,13 @@ cv::Mat3b renderPreview(const bim_map_server::OccupancyMap& map, const Ogm2PgbmR
     const bool segment_start = seg < result.segment_starts.size() && result.segment_starts[seg] == i;
     if (i > 0 && !segment_start)
       cv::line(img, px(result.poses[i - 1].x, result.poses[i - 1].y), p, colour, std::max(1, scale / 2), cv::LINE_AA);
-    cv::circle(img, p, std::max(1, scale), colour, cv::FILLED, cv::LINE_AA);
+    while (node < result.node_poses.size() && result.node_poses[node] < i) ++node;
+    if (node < result.node_poses.size() && result.node_poses[node] == i)
+      cv::circle(img, p, std::max(1, scale), colour, cv::FILLED, cv::LINE_AA);
   }
-  const std::string caption = std::to_string(result.map.submaps.size()) + " submaps, " + std::to_string(n) +
-                              " nodes, path " + std::to_string(static_cast<int>(result.path_length)) + " m";
+  const std::string caption = std::to_string(result.map.submaps.size()) + " submaps, " +
+                              std::to_string(result.map.nodes.size()) + " nodes, path " +
+                              std::to_string(static_cast<int>(result.path_length)) + " m";
   cv::putText(img, caption, cv::Point(10, 30), cv::FONT_HERSHEY_SIMPLEX, 0.8, cv::Scalar(40, 40, 40), 2, cv::LINE_AA);
   return img;
 }

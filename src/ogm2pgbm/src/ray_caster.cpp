@@ -1,5 +1,6 @@
 #include "ogm2pgbm/ray_caster.h"
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 
@@ -23,6 +24,17 @@ RayCaster::RayCaster(const bim_map_server::OccupancyMap& map, int free_max, int 
     const int v = map.data[i];
     cls_[i] = v >= occupied_min ? kOccupiedCell : (v >= 0 && v <= free_max ? kFreeCell : kUnknownCell);
   }
+  blocks_x_ = (map.width + (1 << kBlockShift) - 1) >> kBlockShift;
+  blocks_y_ = (map.height + (1 << kBlockShift) - 1) >> kBlockShift;
+  block_free_.assign(static_cast<size_t>(blocks_x_) * blocks_y_, 1);
+  for (int y = 0; y < map.height; ++y)
+    for (int x = 0; x < map.width; ++x)
+      if (cls_[map_.index(x, y)] != kFreeCell) block_free_[static_cast<size_t>(y >> kBlockShift) * blocks_x_ + (x >> kBlockShift)] = 0;
+  // Blocks cut by the map edge count as not free, so the edge is found cell by cell.
+  for (int by = 0; by < blocks_y_; ++by)
+    for (int bx = 0; bx < blocks_x_; ++bx)
+      if (((bx + 1) << kBlockShift) > map.width || ((by + 1) << kBlockShift) > map.height)
+        block_free_[static_cast<size_t>(by) * blocks_x_ + bx] = 0;
 }
 
 RayResult RayCaster::cast(double x, double y, double angle, double max_range) const {
@@ -51,7 +63,32 @@ RayResult RayCaster::cast(double x, double y, double angle, double max_range) co
   double t_max_y = dy != 0.0 ? ((dy > 0 ? (cy + 1 - gy) : (gy - cy)) * t_delta_y) : inf;
   const int w = map_.width, h = map_.height;
   const uint8_t* cls = cls_.data();
+  const int block = 1 << kBlockShift;
+  double t_cur = 0.0;  // where the ray entered the current cell [cells]
   while (true) {
+    // Inside an all-free block: move on to the cell where the ray leaves it (every cell before is free).
+    if (block_free_[static_cast<size_t>(cy >> kBlockShift) * blocks_x_ + (cx >> kBlockShift)]) {
+      const int bx0 = (cx >> kBlockShift) << kBlockShift, by0 = (cy >> kBlockShift) << kBlockShift;
+      const double tx = dx > 0 ? (bx0 + block - gx) / dx : (dx < 0 ? (bx0 - gx) / dx : inf);
+      const double ty = dy > 0 ? (by0 + block - gy) / dy : (dy < 0 ? (by0 - gy) / dy : inf);
+      const double t_exit = std::min(tx, ty);
+      if (t_exit >= max_t) return {max_range, RayEnd::kMaxRange};
+      // Advance the traversal to parameter te (just before the exit) by counting the boundary crossings on
+      // each axis with the traversal's own arithmetic, so its state stays exactly what stepping would give.
+      const double te = t_exit - 1e-6 * (1.0 + t_exit);
+      if (te - t_cur > 1.5) {
+        if (t_max_x <= te) {
+          const double k = std::floor((te - t_max_x) / t_delta_x) + 1.0;
+          cx += step_x * static_cast<int>(k);
+          t_max_x += k * t_delta_x;
+        }
+        if (t_max_y <= te) {
+          const double k = std::floor((te - t_max_y) / t_delta_y) + 1.0;
+          cy += step_y * static_cast<int>(k);
+          t_max_y += k * t_delta_y;
+        }
+      }
+    }
     double t;
     if (t_max_x < t_max_y) {
       t = t_max_x;
@@ -62,6 +99,7 @@ RayResult RayCaster::cast(double x, double y, double angle, double max_range) co
       t_max_y += t_delta_y;
       cy += step_y;
     }
+    t_cur = t;
     if (t >= max_t) return {max_range, RayEnd::kMaxRange};
     if (cx < 0 || cy < 0 || cx >= w || cy >= h) return {t * res, RayEnd::kLeftMap};
     const uint8_t c = cls[static_cast<size_t>(cy) * w + cx];

@@ -1,6 +1,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <random>
 
 #include "ogm2pgbm/ray_caster.h"
 
@@ -94,4 +95,70 @@ TEST(RayCaster, ScanFollowsTheBeamLayout) {
   EXPECT_NEAR(rays[540].range, 2.95, 1e-9);
   const LaserSpec full = LaserSpec::fromFieldOfView(360, 2 * M_PI, 0.06, 10.0);
   EXPECT_NEAR(full.angle_increment, M_PI / 180.0, 1e-12);  // no duplicate beam at +-180 deg
+}
+
+TEST(RayCaster, SkippingFreeBlocksGivesTheSameRangesAsAFineMarch) {
+  // Sparse obstacles in a large free area: most rays cross many all-free 16 x 16 blocks.
+  OccupancyMap m(400, 300, 0.01, -1.0, 2.0, bim_map_server::kFree);
+  std::mt19937 rng(5);
+  std::uniform_int_distribution<int> ux(0, 399), uy(0, 299);
+  for (int k = 0; k < 60; ++k) {
+    const int x = ux(rng), y = uy(rng);
+    for (int dy = 0; dy < 3; ++dy)
+      for (int dx = 0; dx < 3; ++dx)
+        if (m.inside(x + dx, y + dy)) m.at(x + dx, y + dy) = bim_map_server::kOccupied;
+  }
+  for (int y = 100; y < 110; ++y)
+    for (int x = 200; x < 260; ++x) m.at(x, y) = bim_map_server::kUnknown;
+  const RayCaster caster(m);
+  std::uniform_real_distribution<double> px(-0.5, 2.5), py(2.5, 4.5), pa(-M_PI, M_PI);
+  int compared = 0;
+  for (int k = 0; k < 300; ++k) {
+    const double x = px(rng), y = py(rng), a = pa(rng);
+    int cx, cy;
+    if (!m.worldToCell(x, y, &cx, &cy) || m.at(cx, cy) != bim_map_server::kFree) continue;
+    // Reference: march in steps of a thousandth of a cell.
+    double ref = 0.0;
+    RayEnd ref_end = RayEnd::kMaxRange;
+    for (double t = 0.0; t < 3.0; t += 1e-5) {
+      int gx, gy;
+      if (!m.worldToCell(x + t * std::cos(a), y + t * std::sin(a), &gx, &gy)) {
+        ref = t;
+        ref_end = RayEnd::kLeftMap;
+        break;
+      }
+      const int v = m.at(gx, gy);
+      if (v != bim_map_server::kFree) {
+        ref = t;
+        ref_end = v == bim_map_server::kOccupied ? RayEnd::kHit : RayEnd::kUnknown;
+        break;
+      }
+      ref = t;
+    }
+    const RayResult r = caster.cast(x, y, a, 3.0);
+    ++compared;
+    if (ref_end == RayEnd::kMaxRange) {
+      EXPECT_EQ(r.end, RayEnd::kMaxRange);
+    } else {
+      EXPECT_EQ(r.end, ref_end) << "ray " << k;
+      EXPECT_NEAR(r.range, ref, 2e-5) << "ray " << k;
+    }
+  }
+  EXPECT_GT(compared, 200);
+}
+
+TEST(RayCaster, AxisParallelBeamsFromACellBoundaryTerminate) {
+  // A beam at exactly +-pi has a direction component of 1e-16: from an origin on a cell boundary the block
+  // skipping once looped forever here.
+  OccupancyMap m(2000, 2000, 0.01, 0.0, 0.0, bim_map_server::kFree);
+  for (int y = 0; y < 2000; ++y) m.at(0, y) = m.at(1999, y) = bim_map_server::kOccupied;
+  for (int x = 0; x < 2000; ++x) m.at(x, 0) = m.at(x, 1999) = bim_map_server::kOccupied;
+  const RayCaster caster(m);
+  for (double a : {M_PI, -M_PI, M_PI / 2, -M_PI / 2, 0.0, 3 * M_PI / 2}) {
+    const RayResult r = caster.cast(5.6320503162600737, 9.75, a, 30.0);
+    ASSERT_TRUE(r.hit()) << a;
+    const double expect = std::abs(std::cos(a)) > 0.5 ? (std::cos(a) > 0 ? 19.99 - 5.6320503162600737 : 5.6320503162600737 - 0.01)
+                                                       : (std::sin(a) > 0 ? 19.99 - 9.75 : 9.75 - 0.01);
+    EXPECT_NEAR(r.range, expect, 1e-6) << a;
+  }
 }

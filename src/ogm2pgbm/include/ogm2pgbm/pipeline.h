@@ -23,6 +23,9 @@ struct Ogm2PgbmOptions {
   // the skeleton itself: the smoothest path, and it already reaches every room (the skeleton is 8-connected).
   int skeleton_dilation = 0;
   WaypointOptions waypoints;         // spacing of the virtual robot's scans along the path
+  // With a full-circle sensor a scan from where one was already taken adds nothing (backtracking out of a
+  // dead end, turning on the spot): such poses stay on the trajectory but get no node.
+  bool skip_redundant_scans = true;
   // The virtual LiDAR that builds the map: a full circle sees every wall from the skeleton.
   LaserSpec sensor = LaserSpec::fromFieldOfView(720, 2.0 * 3.14159265358979323846, 0.06, 15.0);
   // Submap resolution <= 0 (the default): the map's own, but at least min_auto_resolution, so a pbstream
@@ -48,10 +51,11 @@ struct Ogm2PgbmResult {
   cv::Mat1b planning_free;   // planning grid (row = grid y)
   cv::Mat1b skeleton;
   cv::Mat1b coverage_region; // the dilated skeleton
-  std::vector<Pose2D> poses;          // every node pose, in order
+  std::vector<Pose2D> poses;          // the virtual robot's trajectory, in order
   std::vector<size_t> segment_starts; // first pose of each free-space part
   std::vector<double> times;          // Unix s per pose
-  std::vector<std::vector<RayResult>> scans;  // per pose, beam order of `sensor`
+  std::vector<size_t> node_poses;     // indices into `poses` of the scans that became nodes
+  std::vector<std::vector<RayResult>> scans;  // per node, beam order of `sensor`
   double path_length = 0.0;           // m travelled by the virtual robot (jumps excluded)
   std::vector<std::pair<std::string, double>> stage_seconds;
 };

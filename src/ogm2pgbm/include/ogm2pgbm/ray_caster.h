@@ -40,7 +40,9 @@ struct LaserSpec {
   double angle(int i) const { return angle_min + i * angle_increment; }
 };
 
-// Exact grid traversal (Amanatides & Woo) over a precomputed cell classification. Thread-safe: const.
+// Exact grid traversal (Amanatides & Woo) over a precomputed cell classification, skipping blocks of
+// 16 x 16 cells that are entirely free in one step (large open areas at 0.01 m cost a fraction of the cells
+// they span). Thread-safe: const.
 class RayCaster {
  public:
   // Values >= occupied_min are walls, 0..free_max free, everything else unknown.
@@ -62,8 +64,11 @@ class RayCaster {
 
  private:
   enum : uint8_t { kFreeCell = 0, kOccupiedCell = 1, kUnknownCell = 2 };
+  static constexpr int kBlockShift = 4;  // 16 x 16 cells per block
   const bim_map_server::OccupancyMap& map_;
   std::vector<uint8_t> cls_;
+  std::vector<uint8_t> block_free_;  // 1 where every cell of the block is free
+  int blocks_x_ = 0, blocks_y_ = 0;
   double cos_yaw_, sin_yaw_;
 };
 

@@ -67,10 +67,13 @@ double peakMemoryMiB() {
   return u.ru_maxrss / 1024.0;
 }
 
-void writeBag(const std::string& path, const Ogm2PgbmResult& r, const LaserSpec& spec) {
+// Every pose of the trajectory gets a scan in the bag (nodes reuse theirs), so real Cartographer sees the
+// virtual robot's whole drive.
+void writeBag(const std::string& path, const Ogm2PgbmResult& r, const LaserSpec& spec, const RayCaster& caster) {
   SimulatedBagWriter bag(path, BagFrames{});
   const std::vector<Pose2D> odom = simulateOdometry(r.poses, OdometryNoise{});  // exact: poses are known
   bag.writeStaticTransforms(ros::Time(r.times.front()));
+  size_t node = 0;
   for (size_t i = 0; i < r.poses.size(); ++i) {
     const ros::Time t(r.times[i]);
     double v = 0.0, w = 0.0;
@@ -81,7 +84,10 @@ void writeBag(const std::string& path, const Ogm2PgbmResult& r, const LaserSpec&
     }
     bag.writeOdometry(t, odom[i], v, w);
     bag.writeGroundTruth(t, r.poses[i]);
-    bag.writeScan(t, spec, toLaserRanges(r.scans[i], spec), 0.0);
+    while (node < r.node_poses.size() && r.node_poses[node] < i) ++node;
+    const bool is_node = node < r.node_poses.size() && r.node_poses[node] == i;
+    const std::vector<RayResult> rays = is_node ? r.scans[node] : caster.scan(r.poses[i].x, r.poses[i].y, r.poses[i].yaw, spec);
+    bag.writeScan(t, spec, toLaserRanges(rays, spec), 0.0);
   }
   bag.close();
 }
@@ -175,7 +181,7 @@ int main(int argc, char** argv) {
   const auto write_start = std::chrono::steady_clock::now();
   try {
     writePbstream(result.map, output);
-    if (!bag.empty()) writeBag(bag, result, o.sensor);
+    if (!bag.empty()) writeBag(bag, result, o.sensor, RayCaster(map, o.free_space.free_max, o.free_space.occupied_min));
     if (want_preview) writePng(renderPreview(map, result), preview);
   } catch (const std::exception& e) {
     std::error_code ec;
