@@ -56,6 +56,7 @@ set(OGM2PGBM_CORE_SOURCES
   src/pbstream_reader.cpp
   src/pbstream_validator.cpp
   src/submap_renderer.cpp
+  src/run_simulator.cpp
 )
 add_library(ogm2pgbm_core ${OGM2PGBM_CORE_SOURCES} ${PBSTREAM_PROTO_SRCS} ${PBSTREAM_PROTO_HDRS})
 target_include_directories(ogm2pgbm_core
@@ -74,6 +75,10 @@ target_link_libraries(ogm2pgbm_ros PUBLIC ogm2pgbm_core ${catkin_LIBRARIES})
 add_executable(ogm2pgbm src/tools/ogm2pgbm_main.cpp)
 target_link_libraries(ogm2pgbm ogm2pgbm_core ogm2pgbm_ros)
 
+# The scenario bench's robot-run simulator: writes bags, so it links the ROS side.
+add_executable(simulate_run src/tools/simulate_run.cpp)
+target_link_libraries(simulate_run ogm2pgbm_core ogm2pgbm_ros)
+
 # Command-line tools: thin front ends of the core (no ROS needed; run them with rosrun).
 add_executable(pbstream_to_ogm src/tools/pbstream_to_ogm.cpp)
 target_link_libraries(pbstream_to_ogm ogm2pgbm_core)
@@ -84,7 +89,7 @@ install(TARGETS ogm2pgbm_core ogm2pgbm_ros
   ARCHIVE DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
   LIBRARY DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
   RUNTIME DESTINATION ${CATKIN_GLOBAL_BIN_DESTINATION})
-install(TARGETS ogm2pgbm pbstream_to_ogm pbstream_info
+install(TARGETS ogm2pgbm pbstream_to_ogm pbstream_info simulate_run
   RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
 install(DIRECTORY include/${PROJECT_NAME}/ DESTINATION ${CATKIN_PACKAGE_INCLUDE_DESTINATION})
 
@@ -115,6 +120,9 @@ if(CATKIN_ENABLE_TESTING)
   catkin_add_gtest(test_pbstream_reader_errors test/test_pbstream_reader_errors.cpp)
   target_link_libraries(test_pbstream_reader_errors ogm2pgbm_core ZLIB::ZLIB gtest_main)
   target_compile_definitions(test_pbstream_reader_errors PRIVATE ${OGM2PGBM_TEST_DEFINITIONS})
+
+  catkin_add_gtest(test_run_simulator test/test_run_simulator.cpp)
+  target_link_libraries(test_run_simulator ogm2pgbm_core gtest_main)
 
   catkin_add_gtest(test_submap_renderer test/test_submap_renderer.cpp)
   target_link_libraries(test_submap_renderer ogm2pgbm_core ${OpenCV_LIBS} gtest_main)
