@@ -69,4 +69,13 @@ if(CATKIN_ENABLE_TESTING)
   catkin_add_gtest(test_graph_localizer_core test/test_matchers.cpp test/test_localizer.cpp test/test_transform_smoother.cpp)
   target_link_libraries(test_graph_localizer_core graph_localizer_core gtest_main)
   target_compile_definitions(test_graph_localizer_core PRIVATE ${GL_TEST_DEFINITIONS})
+
+  find_package(rostest REQUIRED)
+  add_rostest_gtest(test_graph_localizer_node test/graph_localizer_node.test test/test_graph_localizer_node.cpp)
+  target_link_libraries(test_graph_localizer_node graph_localizer_core ${catkin_LIBRARIES})
+  target_include_directories(test_graph_localizer_node PRIVATE ${catkin_INCLUDE_DIRS})
+  # simulate_run is ogm2pgbm's installed tool; found through the catkin prefix of ogm2pgbm.
+  find_program(SIMULATE_RUN_EXE simulate_run PATHS ${ogm2pgbm_PREFIX}/lib/ogm2pgbm ${ogm2pgbm_DIR}/../../../lib/ogm2pgbm NO_DEFAULT_PATH)
+  target_compile_definitions(test_graph_localizer_node PRIVATE ${GL_TEST_DEFINITIONS} SIMULATE_RUN="${SIMULATE_RUN_EXE}")
+  add_dependencies(test_graph_localizer_node graph_localizer_nodelet ${PROJECT_NAME}_generate_messages_cpp)
 endif()

@@ -22,5 +22,6 @@ lost_score: 0.1
 lost_score_relative: 0.6
 lost_timeout: 2.0
 transform_tolerance: 0.1
+scan_tf_timeout: 0.5        # s a scan may wait for odom tf (measured in newer scans) before it is dropped
 tf_max_translation_rate: 0.2
 tf_max_rotation_rate: 0.1

@@ -1,6 +1,5 @@
 // The graph localizer on ROS: scans and odometry in, map -> odom, pose, status and markers out.
 #include <geometry_msgs/PoseWithCovarianceStamped.h>
-#include <message_filters/subscriber.h>
 #include <nav_msgs/OccupancyGrid.h>
 #include <nav_msgs/Path.h>
 #include <nodelet/nodelet.h>
@@ -11,11 +10,11 @@
 #include <tf2/utils.h>
 #include <tf2_geometry_msgs/tf2_geometry_msgs.h>
 #include <tf2_ros/buffer.h>
-#include <tf2_ros/message_filter.h>
 #include <tf2_ros/transform_broadcaster.h>
 #include <tf2_ros/transform_listener.h>
 
 #include <chrono>
+#include <deque>
 #include <memory>
 #include <mutex>
 #include <pluginlib/class_list_macros.hpp>
@@ -36,6 +35,21 @@ Pose2 toPose2(const geometry_msgs::Transform& t) {
   return {t.translation.x, t.translation.y, tf2::getYaw(t.rotation)};
 }
 Pose2 toPose2(const geometry_msgs::Pose& p) { return {p.position.x, p.position.y, tf2::getYaw(p.orientation)}; }
+// Throttling by wall time: ROS_*_THROTTLE runs on ROS time, which jumps back when a bag loops and would then
+// silence a warning until the clock catches up again.
+class WallThrottle {
+ public:
+  bool due(double period) {
+    const ros::WallTime now = ros::WallTime::now();
+    if (!last_.isZero() && (now - last_).toSec() < period) return false;
+    last_ = now;
+    return true;
+  }
+
+ private:
+  ros::WallTime last_;
+};
+
 geometry_msgs::Quaternion yawQuaternion(double yaw) {
   geometry_msgs::Quaternion q;
   q.z = std::sin(yaw / 2.0);
@@ -61,7 +75,7 @@ class GraphLocalizerNodelet : public nodelet::Nodelet {
     smoother_ = TransformSmoother(readSmootherOptions(pnh));
 
     status_pub_ = nh.advertise<LocalizationStatus>("graph_localizer/status", 1, true);
-    pose_pub_ = nh.advertise<geometry_msgs::PoseWithCovarianceStamped>("graph_pose", 10, true);
+    pose_pub_ = nh.advertise<geometry_msgs::PoseWithCovarianceStamped>("graph_pose", 100, true);
     markers_pub_ = nh.advertise<visualization_msgs::MarkerArray>("graph_localizer/markers", 1);
     frozen_pub_ = nh.advertise<visualization_msgs::MarkerArray>("graph_localizer/frozen_map", 1, true);
     map_pub_ = nh.advertise<nav_msgs::OccupancyGrid>("graph_localizer/map", 1, true);
@@ -92,14 +106,15 @@ class GraphLocalizerNodelet : public nodelet::Nodelet {
 
     tf_buffer_ = std::make_unique<tf2_ros::Buffer>(ros::Duration(30.0));
     tf_listener_ = std::make_unique<tf2_ros::TransformListener>(*tf_buffer_, nh);
-    scan_sub_.subscribe(nh, "scan", 20);
-    scan_filter_ = std::make_unique<tf2_ros::MessageFilter<sensor_msgs::LaserScan>>(scan_sub_, *tf_buffer_, odom_frame_, 20, nh);
-    scan_filter_->registerCallback(&GraphLocalizerNodelet::onScan, this);
-    scan_filter_->registerFailureCallback(
-        [this](const sensor_msgs::LaserScan::ConstPtr& s, tf2_ros::filter_failure_reasons::FilterFailureReason) {
-          NODELET_WARN_THROTTLE(5.0, "graph_localizer: dropped a scan (frame '%s', t=%.3f): no transform to '%s' yet",
-                                s->header.frame_id.c_str(), s->header.stamp.toSec(), odom_frame_.c_str());
-        });
+    // Scans are processed strictly in stamp order from one queue: a scan waits there until odometry covers its
+    // stamp (at most ~scan_tf_timeout of newer scans), so the same bag always gives the same input sequence.
+    // (tf2_ros::MessageFilter may release a waiting scan after a newer one that was transformable on arrival.)
+    pnh.param("scan_tf_timeout", scan_tf_timeout_, 0.5);
+    scan_sub_ = nh.subscribe("scan", 200, &GraphLocalizerNodelet::onScanMessage, this);
+    drain_timer_ = nh.createWallTimer(ros::WallDuration(0.005), [this](const ros::WallTimerEvent&) {
+      std::lock_guard<std::mutex> lock(mutex_);
+      drainScans();
+    });
     initial_pose_sub_ = nh.subscribe("initialpose", 2, &GraphLocalizerNodelet::onInitialPose, this);
     handoff_sub_ = nh.subscribe("handoff/pose", 2, &GraphLocalizerNodelet::onHandoff, this);
     gmcl_status_sub_ = nh.subscribe("gmcl/status", 2, &GraphLocalizerNodelet::onGmclStatus, this);
@@ -124,37 +139,73 @@ class GraphLocalizerNodelet : public nodelet::Nodelet {
     }
   }
 
-  void onScan(const sensor_msgs::LaserScan::ConstPtr& scan) {
+  void onScanMessage(const sensor_msgs::LaserScan::ConstPtr& scan) {
     std::lock_guard<std::mutex> lock(mutex_);
-    const auto t0 = std::chrono::steady_clock::now();
     const ros::Time stamp = scan->header.stamp;
-    if (!last_stamp_.isZero() && stamp + ros::Duration(0.5) < last_stamp_) {
+    if (!last_received_stamp_.isZero() && stamp + ros::Duration(0.5) < last_received_stamp_) {
       // Time went backwards (a bag looping): forget everything, as AMCL does.
-      NODELET_WARN("graph_localizer: time jumped back from %.3f to %.3f; resetting", last_stamp_.toSec(), stamp.toSec());
+      NODELET_WARN("graph_localizer: time jumped back from %.3f to %.3f; resetting", last_received_stamp_.toSec(),
+                   stamp.toSec());
+      pending_scans_.clear();
       tf_buffer_->clear();
       localizer_->reset();
       smoother_.clear();
       path_.poses.clear();
       publishing_tf_ = false;
       startPose();
-      last_stamp_ = stamp;
-      return;
+      last_stamp_ = ros::Time();
     }
+    last_received_stamp_ = stamp;
+    // In stamp order (a scan arriving out of order on the wire is put in its place).
+    auto it = pending_scans_.end();
+    while (it != pending_scans_.begin() && (*(it - 1))->header.stamp > stamp) --it;
+    pending_scans_.insert(it, scan);
+    drainScans();
+  }
+
+  // Processes the waiting scans, oldest first, as far as odometry covers them; drops (with a warning) a scan that
+  // still has no transform when scans scan_tf_timeout newer have arrived.
+  void drainScans() {
+    while (!pending_scans_.empty()) {
+      const sensor_msgs::LaserScan::ConstPtr scan = pending_scans_.front();
+      std::string error;
+      const bool ready = tf_buffer_->canTransform(odom_frame_, base_frame_, scan->header.stamp, &error) &&
+                         tf_buffer_->canTransform(base_frame_, scan->header.frame_id, scan->header.stamp, &error);
+      if (!ready) {
+        const double waited = (pending_scans_.back()->header.stamp - scan->header.stamp).toSec();
+        if (waited < scan_tf_timeout_ && pending_scans_.size() < 200) return;
+        if (drop_throttle_.due(5.0))
+          NODELET_WARN("graph_localizer: dropped a scan (frame '%s', t=%.3f): no transform %s -> %s -> %s for it "
+                       "after %.2f s of newer scans (%s)",
+                       scan->header.frame_id.c_str(), scan->header.stamp.toSec(), odom_frame_.c_str(),
+                       base_frame_.c_str(), scan->header.frame_id.c_str(), waited, error.c_str());
+        pending_scans_.pop_front();
+        continue;
+      }
+      pending_scans_.pop_front();
+      processScan(scan);
+    }
+  }
+
+  void processScan(const sensor_msgs::LaserScan::ConstPtr& scan) {
+    const auto t0 = std::chrono::steady_clock::now();
+    const ros::Time stamp = scan->header.stamp;
     last_stamp_ = stamp;
     Pose2 laser_in_base, odom;
     try {
       laser_in_base = toPose2(tf_buffer_->lookupTransform(base_frame_, scan->header.frame_id, stamp).transform);
       odom = toPose2(tf_buffer_->lookupTransform(odom_frame_, base_frame_, stamp).transform);
     } catch (const tf2::TransformException& e) {
-      NODELET_WARN_THROTTLE(5.0, "graph_localizer: skipping scan at t=%.3f: %s", stamp.toSec(), e.what());
+      if (tf_throttle_.due(5.0)) NODELET_WARN("graph_localizer: skipping scan at t=%.3f: %s", stamp.toSec(), e.what());
       return;
     }
     ScanStats stats;
     const auto points = preprocessor_.process(scan->ranges, scan->angle_min, scan->angle_increment, scan->range_min,
                                               scan->range_max, laser_in_base, &stats);
     if (points.empty()) {
-      NODELET_WARN_THROTTLE(5.0, "graph_localizer: scan at t=%.3f has no valid return (%zu beams, %zu NaN/inf, %zu out of range)",
-                            stamp.toSec(), stats.beams, stats.invalid, stats.out_of_range);
+      if (scan_throttle_.due(5.0))
+        NODELET_WARN("graph_localizer: scan at t=%.3f has no valid return (%zu beams, %zu NaN/inf, %zu out of range)",
+                     stamp.toSec(), stats.beams, stats.invalid, stats.out_of_range);
       return;
     }
     const LocalizerState before = localizer_->state();
@@ -330,8 +381,11 @@ class GraphLocalizerNodelet : public nodelet::Nodelet {
   std::unique_ptr<tf2_ros::Buffer> tf_buffer_;
   std::unique_ptr<tf2_ros::TransformListener> tf_listener_;
   tf2_ros::TransformBroadcaster tf_broadcaster_;
-  message_filters::Subscriber<sensor_msgs::LaserScan> scan_sub_;
-  std::unique_ptr<tf2_ros::MessageFilter<sensor_msgs::LaserScan>> scan_filter_;
+  ros::Subscriber scan_sub_;
+  ros::WallTimer drain_timer_;
+  std::deque<sensor_msgs::LaserScan::ConstPtr> pending_scans_;
+  ros::Time last_received_stamp_;
+  double scan_tf_timeout_ = 0.5;
   ros::Subscriber initial_pose_sub_, handoff_sub_, gmcl_status_sub_;
   ros::Publisher status_pub_, pose_pub_, markers_pub_, frozen_pub_, map_pub_, path_pub_, timing_pub_;
   ros::ServiceServer global_srv_;
@@ -339,6 +393,7 @@ class GraphLocalizerNodelet : public nodelet::Nodelet {
   LocalizerState last_published_state_ = LocalizerState::kIdle;
   nav_msgs::Path path_;
   bool last_published_tf_ = false;
+  WallThrottle drop_throttle_, tf_throttle_, scan_throttle_;
   bool publishing_tf_ = false, gmcl_publishing_tf_ = false, handoff_pending_ = false, jump_on_next_fix_ = false;
 };
 

@@ -115,7 +115,8 @@ Eigen::Matrix3d SlidingWindow::optimize() {
   if (n == 1 && !any_match && !has_anchor_prior_) return cov;
 
   ceres::Solver::Options so;
-  so.linear_solver_type = ceres::SPARSE_NORMAL_CHOLESKY;  // a chain: sparse beats dense beyond a few nodes
+  // Eigen's dense Cholesky: small (3 x 30 parameters), and deterministic, unlike threaded sparse back ends.
+  so.linear_solver_type = ceres::DENSE_NORMAL_CHOLESKY;
   so.max_num_iterations = options_.max_num_iterations;
   so.num_threads = 1;
   so.logging_type = ceres::SILENT;
@@ -123,44 +124,26 @@ Eigen::Matrix3d SlidingWindow::optimize() {
   ceres::Solve(so, &problem, &summary);
   for (size_t i = 0; i < n; ++i) nodes_[i].pose = Pose2(x[i][0], x[i][1], normalizeAngle(x[i][2]));
 
-  // Marginal covariances of the newest node (the answer) and of the second-oldest (the next anchor's prior).
-  // The anchor prior makes the problem full rank, so the sparse QR (fast on this chain) works; the SVD is
-  // the fallback for the rank-deficient start without a prior.
-  const double* newest = x[n - 1].data();
-  const double* second = x[std::min<size_t>(1, n - 1)].data();
-  std::vector<std::pair<const double*, const double*>> blocks{{newest, newest}};
-  if (second != newest) blocks.emplace_back(second, second);
-  ceres::Covariance::Options co;
-  co.algorithm_type = has_anchor_prior_ ? ceres::SPARSE_QR : ceres::DENSE_SVD;
-  co.null_space_rank = -1;
-  ceres::Covariance covariance(co);
-  bool computed = !problem.IsParameterBlockConstant(const_cast<double*>(newest)) && covariance.Compute(blocks, &problem);
-  if (!computed && co.algorithm_type == ceres::SPARSE_QR) {
-    co.algorithm_type = ceres::DENSE_SVD;
-    ceres::Covariance dense(co);
-    computed = dense.Compute(blocks, &problem);
-    if (computed) {
-      double c[9];
-      dense.GetCovarianceBlock(newest, newest, c);
-      cov = Eigen::Map<Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>(c);
-      dense.GetCovarianceBlock(second, second, c);
-      second_covariance_ = Eigen::Map<Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>(c) + Eigen::Matrix3d::Identity() * 1e-9;
-    }
-    return cov;
-  }
-  if (computed) {
-    double c[9];
-    covariance.GetCovarianceBlock(newest, newest, c);
-    cov = Eigen::Map<Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>(c);
-    if (second != newest) {
-      covariance.GetCovarianceBlock(second, second, c);
-      second_covariance_ = Eigen::Map<Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>(c);
-    } else {
-      second_covariance_ = cov;
-    }
-    // Keep priors positive definite (a degenerate direction stays finite but very uncertain).
-    second_covariance_ += Eigen::Matrix3d::Identity() * 1e-9;
-  }
+  // Marginal covariances of the newest node (the answer) and of the second-oldest (the next anchor's prior):
+  // blocks of the inverse Gauss-Newton Hessian J^T J at the optimum (robust losses applied), computed with
+  // Eigen on the small dense matrix, deterministic like the solve.
+  ceres::CRSMatrix jac;
+  ceres::Problem::EvaluateOptions eo;
+  for (size_t i = 0; i < n; ++i) eo.parameter_blocks.push_back(x[i].data());
+  if (!problem.Evaluate(eo, nullptr, nullptr, nullptr, &jac)) return cov;
+  const int cols = jac.num_cols;
+  Eigen::MatrixXd h = Eigen::MatrixXd::Zero(cols, cols);
+  for (int r = 0; r < jac.num_rows; ++r)
+    for (int a = jac.rows[r]; a < jac.rows[r + 1]; ++a)
+      for (int b = jac.rows[r]; b < jac.rows[r + 1]; ++b) h(jac.cols[a], jac.cols[b]) += jac.values[a] * jac.values[b];
+  // A constant block has no columns' information: give it a tiny ridge so the matrix stays invertible.
+  h += Eigen::MatrixXd::Identity(cols, cols) * 1e-12;
+  const Eigen::LDLT<Eigen::MatrixXd> ldlt(h);
+  if (ldlt.info() != Eigen::Success) return cov;
+  const Eigen::MatrixXd inv = ldlt.solve(Eigen::MatrixXd::Identity(cols, cols));
+  const int newest = 3 * static_cast<int>(n - 1), second = 3 * static_cast<int>(std::min<size_t>(1, n - 1));
+  if (!problem.IsParameterBlockConstant(x[n - 1].data())) cov = inv.block<3, 3>(newest, newest);
+  second_covariance_ = inv.block<3, 3>(second, second) + Eigen::Matrix3d::Identity() * 1e-9;
   return cov;
 }
 

@@ -1,0 +1,501 @@
+// The graph localizer nodelet on simulated bags played with `rosbag play --clock`: accuracy from a known start,
+// determinism, /initialpose, a looping bag, a map written by real Cartographer, bad inputs.
+#include <geometry_msgs/PoseStamped.h>
+#include <geometry_msgs/PoseWithCovarianceStamped.h>
+#include <gtest/gtest.h>
+#include <nodelet/NodeletList.h>
+#include <nodelet/NodeletLoad.h>
+#include <nodelet/NodeletUnload.h>
+#include <ros/ros.h>
+#include <ros/topic.h>
+#include <rosgraph_msgs/Clock.h>
+#include <rosgraph_msgs/Log.h>
+#include <tf2_ros/transform_broadcaster.h>
+#include <sensor_msgs/LaserScan.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <mutex>
+#include <thread>
+
+#include "ogm2pgbm/ray_caster.h"
+
+#include "bim_map_server/map_io.h"
+#include "graph_localizer/LocalizationStatus.h"
+#include "ogm2pgbm/pbstream_writer.h"
+#include "ogm2pgbm/pipeline.h"
+#include "test_world.h"
+
+namespace fs = std::filesystem;
+using graph_localizer::LocalizationStatus;
+
+namespace {
+
+std::string g_dir;
+
+struct Recorder {
+  std::mutex mutex;
+  std::map<double, geometry_msgs::Pose> truth, estimate;
+  std::vector<std::pair<double, geometry_msgs::Pose>> estimates_in_order;
+  std::vector<uint8_t> states;
+  std::vector<std::string> warnings;  // /rosout at WARN and above
+  void clear() {
+    std::lock_guard<std::mutex> l(mutex);
+    truth.clear();
+    estimate.clear();
+    estimates_in_order.clear();
+    states.clear();
+  }
+} g_rec;
+
+double yawOf(const geometry_msgs::Pose& p) { return 2.0 * std::atan2(p.orientation.z, p.orientation.w); }
+
+// Route: the map builder's coverage path of `map`, timed at 0.8 m/s, as simulate_run's trajectory CSV.
+void writeTrajectory(const bim_map_server::OccupancyMap& map, const std::string& csv, double max_duration) {
+  ogm2pgbm::Ogm2PgbmOptions o;
+  o.speed = 0.8;
+  o.angular_speed = 1.0;
+  o.start_time = 0.0;
+  o.waypoints.max_yaw_step = 0.2;
+  const ogm2pgbm::Ogm2PgbmResult r = ogm2pgbm::Ogm2PgbmPipeline(o).run(map);
+  std::ofstream out(csv);
+  out << "t,x,y,yaw\n";
+  for (size_t i = 0; i < r.poses.size() && r.times[i] <= max_duration; ++i)
+    out << r.times[i] << "," << r.poses[i].x << "," << r.poses[i].y << "," << r.poses[i].yaw << "\n";
+}
+
+void run(const std::string& cmd) { ASSERT_EQ(std::system(cmd.c_str()), 0) << cmd; }
+
+bool loadLocalizer(const std::string& name, const std::map<std::string, std::string>& params,
+                   const std::map<std::string, double>& numbers = {}, bool own_status_topic = false,
+                   const std::map<std::string, std::string>& remaps = {}) {
+  ros::NodeHandle nh;
+  for (const auto& kv : params) nh.setParam("/" + name + "/" + kv.first, kv.second);
+  for (const auto& kv : numbers) nh.setParam("/" + name + "/" + kv.first, kv.second);
+  ros::ServiceClient client = nh.serviceClient<nodelet::NodeletLoad>("/manager/load_nodelet");
+  if (!client.waitForExistence(ros::Duration(20.0))) return false;
+  nodelet::NodeletLoad srv;
+  srv.request.name = "/" + name;
+  srv.request.type = "graph_localizer/GraphLocalizerNodelet";
+  if (own_status_topic) {
+    srv.request.remap_source_args = {"graph_localizer/status"};
+    srv.request.remap_target_args = {"/" + name + "/status"};
+  }
+  for (const auto& [from, to] : remaps) {
+    srv.request.remap_source_args.push_back(from);
+    srv.request.remap_target_args.push_back(to);
+  }
+  return client.call(srv) && srv.response.success;
+}
+
+void unloadLocalizer(const std::string& name) {
+  ros::NodeHandle nh;
+  ros::ServiceClient client = nh.serviceClient<nodelet::NodeletUnload>("/manager/unload_nodelet");
+  nodelet::NodeletUnload srv;
+  srv.request.name = "/" + name;
+  client.call(srv);
+  ros::NodeHandle(std::string("/") + name).deleteParam("");
+}
+
+// Sets sim time to just before a bag's start, so that a localizer loaded now sees no jump back when the
+// bag starts (tf2's listener clears its buffer on a jump back, racing with the bag's first transforms).
+void rewindClock(double t) {
+  static ros::Publisher clock = ros::NodeHandle().advertise<rosgraph_msgs::Clock>("/clock", 10);
+  rosgraph_msgs::Clock c;
+  c.clock = ros::Time(t);
+  for (int i = 0; i < 10; ++i) {
+    clock.publish(c);
+    ros::WallDuration(0.05).sleep();
+  }
+}
+
+void play(const std::string& bag, double rate = 2.0) {
+  ros::WallDuration(1.0).sleep();
+  // -d 2: subscribers connect before the first message, so every run sees every scan.
+  run("rosbag play -q --clock -d 2 -r " + std::to_string(rate) + " " + bag);
+  ros::WallDuration(1.5).sleep();
+}
+
+struct Errors {
+  double rmse = 0.0, rot_rmse_deg = 0.0, max = 0.0;
+  size_t n = 0;
+};
+
+// Estimate vs ground truth at equal stamps, after `skip` s of each estimate stream.
+Errors errors(double from_time = -1.0, const graph_localizer::Pose2& frame = graph_localizer::Pose2()) {
+  std::lock_guard<std::mutex> l(g_rec.mutex);
+  Errors e;
+  double se = 0.0, sr = 0.0;
+  for (const auto& [t, est] : g_rec.estimate) {
+    if (t < from_time) continue;
+    auto it = g_rec.truth.find(t);
+    if (it == g_rec.truth.end()) continue;
+    const graph_localizer::Pose2 gt = frame * graph_localizer::Pose2(it->second.position.x, it->second.position.y, yawOf(it->second));
+    const double d = std::hypot(est.position.x - gt.x, est.position.y - gt.y);
+    const double r = graph_localizer::normalizeAngle(yawOf(est) - gt.yaw);
+    se += d * d;
+    sr += r * r;
+    e.max = std::max(e.max, d);
+    ++e.n;
+  }
+  if (e.n) {
+    e.rmse = std::sqrt(se / e.n);
+    e.rot_rmse_deg = std::sqrt(sr / e.n) * 180.0 / M_PI;
+  }
+  std::printf("  %zu poses: RMSE %.2f cm, max %.2f cm, rotation RMSE %.3f deg\n", e.n, 100 * e.rmse, 100 * e.max, e.rot_rmse_deg);
+  return e;
+}
+
+class Fixture {
+ public:
+  Fixture() {
+    char tmpl[] = "/tmp/graph_localizer_node_test_XXXXXX";
+    g_dir = mkdtemp(tmpl);
+    const bim_map_server::OccupancyMap map = graph_localizer::test::building();
+    bim_map_server::saveMap(map, g_dir + "/building");
+    const ogm2pgbm::Ogm2PgbmResult r = ogm2pgbm::Ogm2PgbmPipeline(ogm2pgbm::Ogm2PgbmOptions{}).run(map);
+    ogm2pgbm::writePbstream(r.map, g_dir + "/building.pbstream");
+    writeTrajectory(map, g_dir + "/route.csv", 40.0);
+    run(std::string(SIMULATE_RUN) + " --world " + g_dir + "/building.yaml --trajectory " + g_dir +
+        "/route.csv --out " + g_dir + "/run.bag --seed 3 --quiet > /dev/null");
+  }
+};
+
+}  // namespace
+
+TEST(GraphLocalizerNode, TracksABagFromAKnownStartWithinThreeCentimetres) {
+  static Fixture fixture;
+  g_rec.clear();
+  std::ifstream csv(g_dir + "/route.csv");
+  std::string header, first;
+  std::getline(csv, header);
+  std::getline(csv, first);
+  double t0, x0, y0, a0;
+  ASSERT_EQ(std::sscanf(first.c_str(), "%lf,%lf,%lf,%lf", &t0, &x0, &y0, &a0), 4);
+  ASSERT_TRUE(loadLocalizer("gl", {{"pbstream", g_dir + "/building.pbstream"}},
+                            {{"initial_pose_x", x0}, {"initial_pose_y", y0}, {"initial_pose_a", a0}}));
+  play(g_dir + "/run.bag");
+  const Errors e = errors();
+  EXPECT_GT(e.n, 500u);
+  EXPECT_LT(e.rmse, 0.03);
+  EXPECT_LT(e.rot_rmse_deg, 0.3);
+  {
+    std::lock_guard<std::mutex> l(g_rec.mutex);
+    ASSERT_FALSE(g_rec.states.empty());
+    EXPECT_EQ(g_rec.states.back(), LocalizationStatus::TRACKING);
+  }
+
+  // Determinism: the same bag again (after a fresh load) gives the same poses. Both at real time, so that on
+  // a loaded machine no scan is dropped for lack of time (a dropped scan is a different input).
+  unloadLocalizer("gl");
+  g_rec.clear();
+  rewindClock(1700000000.0 - 1.0);
+  ASSERT_TRUE(loadLocalizer("gl", {{"pbstream", g_dir + "/building.pbstream"}},
+                            {{"initial_pose_x", x0}, {"initial_pose_y", y0}, {"initial_pose_a", a0}}));
+  play(g_dir + "/run.bag", 1.0);
+  const auto first_run = g_rec.estimates_in_order;
+  unloadLocalizer("gl");
+  g_rec.clear();
+  rewindClock(1700000000.0 - 1.0);
+  ASSERT_TRUE(loadLocalizer("gl", {{"pbstream", g_dir + "/building.pbstream"}},
+                            {{"initial_pose_x", x0}, {"initial_pose_y", y0}, {"initial_pose_a", a0}}));
+  play(g_dir + "/run.bag", 1.0);
+  const auto second_run = g_rec.estimates_in_order;
+  // The last scans of the bag may or may not find odometry after them before playback ends; every other scan is
+  // processed in both runs and must give the same pose: the pipeline is deterministic (no random sampling,
+  // single-threaded solvers), but two runs in one process can still differ in the last bit of a double
+  // (about 1e-15 m), so "the same" is to a nanometre.
+  std::map<double, geometry_msgs::Pose> a(first_run.begin(), first_run.end()), b(second_run.begin(), second_run.end());
+  // One estimate per scan: two instances publishing at once would show up as repeated stamps.
+  EXPECT_EQ(a.size(), first_run.size());
+  EXPECT_EQ(b.size(), second_run.size());
+  size_t common = 0, differing = 0;
+  double first_t = -1.0, max_diff = 0.0;
+  for (const auto& [t, p] : a) {
+    auto it = b.find(t);
+    if (it == b.end()) continue;
+    ++common;
+    const bool d = std::abs(p.position.x - it->second.position.x) > 1e-9 ||
+                   std::abs(p.position.y - it->second.position.y) > 1e-9 ||
+                   std::abs(p.orientation.z - it->second.orientation.z) > 1e-9;
+    differing += d;
+    if (d && first_t < 0.0) first_t = t - a.begin()->first;
+    max_diff = std::max(max_diff, std::hypot(p.position.x - it->second.position.x, p.position.y - it->second.position.y));
+  }
+  for (const auto& [t, p] : a)
+    if (!b.count(t)) std::printf("  only in run 1: t=%.3f\n", t - a.begin()->first);
+  for (const auto& [t, p] : b)
+    if (!a.count(t)) std::printf("  only in run 2: t=%.3f\n", t - a.begin()->first);
+  std::printf("  determinism: %zu common poses, %zu differ (first at %.3f s, max %.3g m)\n", common, differing, first_t, max_diff);
+  EXPECT_GE(common + 5, std::max(a.size(), b.size()));
+  EXPECT_EQ(differing, 0u) << "of " << common;
+
+  // A looping bag: time jumps back; the localizer resets to its initial pose and tracks again.
+  g_rec.clear();
+  play(g_dir + "/run.bag");
+  const Errors again = errors();
+  EXPECT_GT(again.n, 500u);
+  EXPECT_LT(again.rmse, 0.03);
+  unloadLocalizer("gl");
+}
+
+TEST(GraphLocalizerNode, InitialPoseRelocatesIt) {
+  static Fixture fixture;
+  g_rec.clear();
+  // Started 1.5 m and 40 degrees off, outside its local search window: it does not find the robot there...
+  std::ifstream csv(g_dir + "/route.csv");
+  std::string header, first;
+  std::getline(csv, header);
+  std::getline(csv, first);
+  double t0, x0, y0, a0;
+  ASSERT_EQ(std::sscanf(first.c_str(), "%lf,%lf,%lf,%lf", &t0, &x0, &y0, &a0), 4);
+  ASSERT_TRUE(loadLocalizer("gl2", {{"pbstream", g_dir + "/building.pbstream"}},
+                            {{"initial_pose_x", x0 + 1.5}, {"initial_pose_y", y0}, {"initial_pose_a", a0 + 0.7}}));
+  ros::NodeHandle nh;
+  ros::Publisher initial = nh.advertise<geometry_msgs::PoseWithCovarianceStamped>("/initialpose", 1, true);
+  // ... until rviz's "2D Pose Estimate" puts it near the truth 5 s into the run (0.3 m off).
+  std::thread publisher([&] {
+    ros::Time start = ros::Time(0);
+    while (ros::ok()) {
+      {
+        std::lock_guard<std::mutex> l(g_rec.mutex);
+        if (!g_rec.truth.empty()) {
+          if (start.isZero()) start = ros::Time(g_rec.truth.begin()->first);
+          const auto& last = *g_rec.truth.rbegin();
+          if (last.first - start.toSec() > 5.0) {
+            geometry_msgs::PoseWithCovarianceStamped p;
+            p.header.frame_id = "map";
+            p.header.stamp = ros::Time(last.first);
+            p.pose.pose = last.second;
+            p.pose.pose.position.x += 0.3;
+            initial.publish(p);
+            return;
+          }
+        }
+      }
+      ros::WallDuration(0.05).sleep();
+    }
+  });
+  play(g_dir + "/run.bag");
+  publisher.join();
+  double start;
+  {
+    std::lock_guard<std::mutex> l(g_rec.mutex);
+    ASSERT_FALSE(g_rec.truth.empty());
+    start = g_rec.truth.begin()->first;
+  }
+  const Errors after = errors(start + 10.0);
+  EXPECT_GT(after.n, 300u);
+  EXPECT_LT(after.rmse, 0.05);
+  unloadLocalizer("gl2");
+}
+
+TEST(GraphLocalizerNode, TracksOnAMapWrittenByRealCartographer) {
+  // The original project's building: the real Cartographer pbstream is the map, OGM_empty the world.
+  const std::string ogm = std::string(SHARED_DATA_DIR) + "/ogm/OGM_empty.yaml";
+  const std::string dir = g_dir.empty() ? "/tmp" : g_dir;
+  const bim_map_server::OccupancyMap world = bim_map_server::loadMap(ogm);
+  writeTrajectory(world, dir + "/office_route.csv", 35.0);
+  run(std::string(SIMULATE_RUN) + " --world " + ogm + " --trajectory " + dir + "/office_route.csv --out " + dir +
+      "/office.bag --seed 5 --quiet > /dev/null");
+  std::ifstream csv(dir + "/office_route.csv");
+  std::string header, first;
+  std::getline(csv, header);
+  std::getline(csv, first);
+  double t0, x0, y0, a0;
+  ASSERT_EQ(std::sscanf(first.c_str(), "%lf,%lf,%lf,%lf", &t0, &x0, &y0, &a0), 4);
+  g_rec.clear();
+  ASSERT_TRUE(loadLocalizer("gl3", {{"pbstream", std::string(SHARED_DATA_DIR) + "/pbstream/ogm2pgbm_empty_office.pbstream"}},
+                            {{"initial_pose_x", x0}, {"initial_pose_y", y0}, {"initial_pose_a", a0}}));
+  play(dir + "/office.bag");
+  // The ground truth is in the BIM's frame; Cartographer's SLAM map of the building carries its drift (its lower
+  // rooms sit up to 0.3 m off the BIM, the rest within 0.1 m), and a localizer on that map can only be as
+  // right as the map: tracking must hold, within the map's own error.
+  const Errors e = errors();
+  EXPECT_GT(e.n, 400u);
+  EXPECT_LT(e.rmse, 0.2);
+  EXPECT_LT(e.max, 0.45);
+  std::lock_guard<std::mutex> l(g_rec.mutex);
+  ASSERT_FALSE(g_rec.states.empty());
+  size_t tracking = 0;
+  for (uint8_t s : g_rec.states) {
+    EXPECT_NE(s, LocalizationStatus::LOST);
+    tracking += s == LocalizationStatus::TRACKING;
+  }
+  EXPECT_GT(tracking, g_rec.states.size() / 2);
+  unloadLocalizer("gl3");
+}
+
+TEST(GraphLocalizerNode, BadMapsLeaveTheManagerAlive) {
+  const std::string dir = g_dir.empty() ? "/tmp" : g_dir;
+  std::ofstream(dir + "/garbage.pbstream") << "this is not a pbstream";
+  ASSERT_TRUE(loadLocalizer("bad1", {{"pbstream", dir + "/garbage.pbstream"}}, {}, true));
+  ASSERT_TRUE(loadLocalizer("bad2", {{"pbstream", dir + "/missing.pbstream"}}, {}, true));
+  ros::NodeHandle nh;
+  for (const char* topic : {"/bad1/status", "/bad2/status"}) {
+    auto status = ros::topic::waitForMessage<LocalizationStatus>(topic, ros::Duration(5.0));
+    ASSERT_TRUE(status) << topic;
+    EXPECT_EQ(status->state, LocalizationStatus::IDLE);
+    EXPECT_NE(status->message.find("pbstream"), std::string::npos) << status->message;
+  }
+  ros::ServiceClient list = nh.serviceClient<nodelet::NodeletList>("/manager/list");
+  nodelet::NodeletList l;
+  ASSERT_TRUE(list.call(l));
+  EXPECT_GE(l.response.nodelets.size(), 2u);
+  unloadLocalizer("bad1");
+  unloadLocalizer("bad2");
+}
+
+// Bad scans and missing tf on a live nodelet: NaN / inf / empty scans and scans whose frame has no transform are
+// skipped with a warning naming them; the nodelet then localizes from the first good scan.
+TEST(GraphLocalizerNode, BadScansAndMissingTfAreSkippedWithAWarning) {
+  const bim_map_server::OccupancyMap map = graph_localizer::test::building();
+  const std::string dir = g_dir.empty() ? "/tmp" : g_dir;
+  if (g_dir.empty()) {
+    bim_map_server::saveMap(map, dir + "/building_bad");
+    ogm2pgbm::writePbstream(ogm2pgbm::Ogm2PgbmPipeline(ogm2pgbm::Ogm2PgbmOptions{}).run(map).map, dir + "/building.pbstream");
+  }
+  const graph_localizer::Pose2 robot(4.0, 3.0, 0.3);
+  ros::NodeHandle nh;
+  ros::Publisher clock = nh.advertise<rosgraph_msgs::Clock>("/clock", 10);
+  ros::Publisher scans = nh.advertise<sensor_msgs::LaserScan>("/bad3/scan", 100);
+  tf2_ros::TransformBroadcaster tf;
+  std::mutex m;
+  std::vector<geometry_msgs::PoseWithCovarianceStamped> poses;
+  std::vector<uint8_t> states;
+  ros::Subscriber pose_sub = nh.subscribe<geometry_msgs::PoseWithCovarianceStamped>(
+      "/bad3/graph_pose", 100, boost::function<void(const geometry_msgs::PoseWithCovarianceStamped::ConstPtr&)>(
+                                   [&](const geometry_msgs::PoseWithCovarianceStamped::ConstPtr& p) {
+                                     std::lock_guard<std::mutex> l(m);
+                                     poses.push_back(*p);
+                                   }));
+  ros::Subscriber status_sub = nh.subscribe<LocalizationStatus>(
+      "/bad3/status", 100, boost::function<void(const LocalizationStatus::ConstPtr&)>([&](const LocalizationStatus::ConstPtr& s) {
+        std::lock_guard<std::mutex> l(m);
+        states.push_back(s->state);
+      }));
+  {
+    std::lock_guard<std::mutex> l(g_rec.mutex);
+    g_rec.warnings.clear();
+  }
+  // A fresh clock far after the bags (a jump forward), before the nodelet exists.
+  double t = 1800000000.0;
+  rewindClock(t - 1.0);
+  ASSERT_TRUE(loadLocalizer("bad3", {{"pbstream", dir + "/building.pbstream"}},
+                            {{"initial_pose_x", robot.x}, {"initial_pose_y", robot.y}, {"initial_pose_a", robot.yaw}}, true,
+                            {{"scan", "/bad3/scan"}, {"graph_pose", "/bad3/graph_pose"}}));
+  ros::WallDuration(1.0).sleep();
+
+  const ogm2pgbm::RayCaster caster(map);
+  const ogm2pgbm::LaserSpec spec = ogm2pgbm::LaserSpec::fromFieldOfView(1081, 270.0 * M_PI / 180.0, 0.06, 10.0);
+  const auto rays = caster.scan(robot.x, robot.y, robot.yaw, spec, {});
+  sensor_msgs::LaserScan good;
+  good.header.frame_id = "base_link";
+  good.angle_min = spec.angle_min;
+  good.angle_increment = spec.angle_increment;
+  good.angle_max = spec.angle_min + spec.angle_increment * (spec.num_beams - 1);
+  good.range_min = spec.range_min;
+  good.range_max = spec.range_max;
+  for (const auto& r : rays) good.ranges.push_back(r.hit() ? static_cast<float>(r.range) : std::numeric_limits<float>::infinity());
+
+  // One step: clock, odom -> base_link at the robot (odom = map), then the scan.
+  auto step = [&](sensor_msgs::LaserScan scan) {
+    t += 0.025;
+    rosgraph_msgs::Clock c;
+    c.clock = ros::Time(t);
+    clock.publish(c);
+    geometry_msgs::TransformStamped odom;
+    odom.header.stamp = ros::Time(t);
+    odom.header.frame_id = "odom";
+    odom.child_frame_id = "base_link";
+    odom.transform.translation.x = robot.x;
+    odom.transform.translation.y = robot.y;
+    odom.transform.rotation.z = std::sin(robot.yaw / 2);
+    odom.transform.rotation.w = std::cos(robot.yaw / 2);
+    tf.sendTransform(odom);
+    odom.header.stamp = ros::Time(t + 0.0125);
+    tf.sendTransform(odom);
+    scan.header.stamp = ros::Time(t);
+    scans.publish(scan);
+    ros::WallDuration(0.02).sleep();
+  };
+  auto warned = [&](const std::string& what) {
+    for (int i = 0; i < 100; ++i) {
+      {
+        std::lock_guard<std::mutex> l(g_rec.mutex);
+        for (const auto& w : g_rec.warnings)
+          if (w.find(what) != std::string::npos) return true;
+      }
+      ros::WallDuration(0.05).sleep();
+    }
+    return false;
+  };
+  auto tracking = [&] {
+    std::lock_guard<std::mutex> l(m);
+    return std::count(states.begin(), states.end(), LocalizationStatus::TRACKING) > 0 || !poses.empty();
+  };
+
+  sensor_msgs::LaserScan nan = good, inf = good, empty = good, nowhere = good;
+  std::fill(nan.ranges.begin(), nan.ranges.end(), std::numeric_limits<float>::quiet_NaN());
+  std::fill(inf.ranges.begin(), inf.ranges.end(), std::numeric_limits<float>::infinity());
+  empty.ranges.clear();
+  nowhere.header.frame_id = "laser_without_tf";
+  for (int i = 0; i < 10; ++i) step(nan);
+  EXPECT_TRUE(warned("has no valid return"));
+  for (int i = 0; i < 10; ++i) step(inf);
+  for (int i = 0; i < 10; ++i) step(empty);
+  for (int i = 0; i < 40; ++i) step(nowhere);
+  EXPECT_TRUE(warned("laser_without_tf"));
+  EXPECT_FALSE(tracking()) << "localized from scans it should have skipped";
+
+  for (int i = 0; i < 40; ++i) step(good);
+  ros::WallDuration(1.0).sleep();
+  {
+    std::lock_guard<std::mutex> l(m);
+    ASSERT_FALSE(poses.empty()) << "no graph_pose after good scans";
+    const auto& p = poses.back().pose.pose.position;
+    EXPECT_LT(std::hypot(p.x - robot.x, p.y - robot.y), 0.05);
+    ASSERT_FALSE(states.empty());
+    EXPECT_EQ(states.back(), LocalizationStatus::TRACKING);
+  }
+  unloadLocalizer("bad3");
+}
+
+int main(int argc, char** argv) {
+  testing::InitGoogleTest(&argc, argv);
+  ros::init(argc, argv, "test_graph_localizer_node");
+  ros::NodeHandle nh;
+  ros::Subscriber truth = nh.subscribe<geometry_msgs::PoseStamped>(
+      "/ground_truth", 1000, boost::function<void(const geometry_msgs::PoseStamped::ConstPtr&)>([](const geometry_msgs::PoseStamped::ConstPtr& m) {
+        std::lock_guard<std::mutex> l(g_rec.mutex);
+        g_rec.truth[m->header.stamp.toSec()] = m->pose;
+      }));
+  ros::Subscriber pose = nh.subscribe<geometry_msgs::PoseWithCovarianceStamped>(
+      "/graph_pose", 1000,
+      boost::function<void(const geometry_msgs::PoseWithCovarianceStamped::ConstPtr&)>([](const geometry_msgs::PoseWithCovarianceStamped::ConstPtr& m) {
+        std::lock_guard<std::mutex> l(g_rec.mutex);
+        g_rec.estimate[m->header.stamp.toSec()] = m->pose.pose;
+        g_rec.estimates_in_order.emplace_back(m->header.stamp.toSec(), m->pose.pose);
+      }));
+  ros::Subscriber status = nh.subscribe<LocalizationStatus>(
+      "/graph_localizer/status", 100, boost::function<void(const LocalizationStatus::ConstPtr&)>([](const LocalizationStatus::ConstPtr& m) {
+        std::lock_guard<std::mutex> l(g_rec.mutex);
+        g_rec.states.push_back(m->state);
+      }));
+  ros::Subscriber rosout = nh.subscribe<rosgraph_msgs::Log>(
+      "/rosout", 1000, boost::function<void(const rosgraph_msgs::Log::ConstPtr&)>([](const rosgraph_msgs::Log::ConstPtr& m) {
+        if (m->level < rosgraph_msgs::Log::WARN) return;
+        std::lock_guard<std::mutex> l(g_rec.mutex);
+        g_rec.warnings.push_back(m->msg);
+      }));
+  ros::AsyncSpinner spinner(2);
+  spinner.start();
+  const int result = RUN_ALL_TESTS();
+  if (!g_dir.empty()) fs::remove_all(g_dir);
+  return result;
+}
