@@ -1,0 +1,113 @@
+cmake_minimum_required(VERSION 3.16)
+project(gmcl_handoff)
+
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+if(NOT CMAKE_BUILD_TYPE)
+  set(CMAKE_BUILD_TYPE RelWithDebInfo)
+endif()
+add_compile_options(-Wall -Wextra)
+file(MAKE_DIRECTORY ${CMAKE_BINARY_DIR}/devel/lib/python3/dist-packages)
+
+find_package(catkin REQUIRED COMPONENTS bim_map_server ogm2pgbm graph_localizer roscpp nodelet pluginlib tf2
+  tf2_ros tf2_geometry_msgs nav_msgs sensor_msgs geometry_msgs visualization_msgs std_srvs rosbag)
+find_package(MRPT 2.5 REQUIRED COMPONENTS maps slam ros1bridge)
+find_package(OpenCV 4 REQUIRED COMPONENTS core)  # ogm2pgbm's planner types, used by the simulation
+
+# The neighbours' catkin variables also carry their ROS dependencies; the core takes only their ROS-free
+# libraries (bim_map_server_core: the map type; ogm2pgbm_core: the ray caster, planner, odometry model).
+set(NEIGHBOUR_CORE_LIBRARIES "")
+foreach(lib ${bim_map_server_LIBRARIES} ${ogm2pgbm_LIBRARIES})
+  if(lib MATCHES "(bim_map_server_core|ogm2pgbm_core)")
+    list(APPEND NEIGHBOUR_CORE_LIBRARIES ${lib})
+  endif()
+  if(lib MATCHES "ogm2pgbm_ros")
+    set(OGM2PGBM_ROS_LIBRARY ${lib})
+  endif()
+  if(lib MATCHES "bim_map_server_ros")  # fromOccupancyGridMsg (ros_conversions.h)
+    set(BIM_MAP_SERVER_ROS_LIBRARY ${lib})
+  endif()
+endforeach()
+list(REMOVE_DUPLICATES NEIGHBOUR_CORE_LIBRARIES)
+if(NOT NEIGHBOUR_CORE_LIBRARIES MATCHES "ogm2pgbm_core" OR NOT NEIGHBOUR_CORE_LIBRARIES MATCHES "bim_map_server_core")
+  message(FATAL_ERROR "need bim_map_server_core and ogm2pgbm_core (got: ${NEIGHBOUR_CORE_LIBRARIES})")
+endif()
+if(NOT BIM_MAP_SERVER_ROS_LIBRARY OR NOT OGM2PGBM_ROS_LIBRARY)
+  message(FATAL_ERROR "need bim_map_server_ros and ogm2pgbm_ros (got: ${bim_map_server_LIBRARIES} ${ogm2pgbm_LIBRARIES})")
+endif()
+
+catkin_package(
+  INCLUDE_DIRS include
+  LIBRARIES gmcl_handoff_core
+  CATKIN_DEPENDS bim_map_server ogm2pgbm graph_localizer roscpp nodelet tf2_ros nav_msgs sensor_msgs geometry_msgs
+)
+
+# ROS-free core: the filter (on MRPT), the energy map, the hand-off monitor.
+add_library(gmcl_handoff_core
+  src/range_scan.cpp
+  src/energy_map.cpp
+  src/random_injection.cpp
+  src/intelligent_filter.cpp
+  src/gmcl_filter.cpp
+  src/handoff_monitor.cpp
+)
+target_include_directories(gmcl_handoff_core PUBLIC include ${bim_map_server_INCLUDE_DIRS} ${ogm2pgbm_INCLUDE_DIRS})
+target_link_libraries(gmcl_handoff_core PUBLIC mrpt::maps mrpt::slam ${NEIGHBOUR_CORE_LIBRARIES})
+set_target_properties(gmcl_handoff_core PROPERTIES POSITION_INDEPENDENT_CODE ON)
+
+# Synthetic runs (tests, benchmark, test bags); ROS-free, not exported.
+add_library(gmcl_handoff_sim STATIC src/simulation.cpp)
+target_link_libraries(gmcl_handoff_sim PUBLIC gmcl_handoff_core ${OpenCV_LIBS})
+set_target_properties(gmcl_handoff_sim PROPERTIES POSITION_INDEPENDENT_CODE ON)
+
+# The nodelet: parameters, message conversion, publishing.
+add_library(gmcl_handoff_nodelet src/gmcl_nodelet.cpp src/ros_parameters.cpp)
+target_include_directories(gmcl_handoff_nodelet PUBLIC include ${catkin_INCLUDE_DIRS})
+target_link_libraries(gmcl_handoff_nodelet gmcl_handoff_core mrpt::ros1bridge ${BIM_MAP_SERVER_ROS_LIBRARY} ${catkin_LIBRARIES})
+add_dependencies(gmcl_handoff_nodelet ${catkin_EXPORTED_TARGETS})
+
+# Benchmark: energy map build, CPU per update, global-localization success (prints tables).
+add_executable(gmcl_benchmark src/tools/gmcl_benchmark.cpp)
+target_link_libraries(gmcl_benchmark gmcl_handoff_sim)
+target_compile_definitions(gmcl_benchmark PRIVATE GMCL_SHARED_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/../../../shared/data")
+
+install(TARGETS gmcl_benchmark RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
+install(TARGETS gmcl_handoff_core gmcl_handoff_nodelet
+  ARCHIVE DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
+  LIBRARY DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
+  RUNTIME DESTINATION ${CATKIN_GLOBAL_BIN_DESTINATION})
+install(DIRECTORY include/${PROJECT_NAME}/ DESTINATION ${CATKIN_PACKAGE_INCLUDE_DESTINATION}
+  PATTERN "simulation.h" EXCLUDE PATTERN "ros_parameters.h" EXCLUDE)
+install(FILES nodelet_plugins.xml DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})
+install(DIRECTORY launch rviz DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})
+
+if(CATKIN_ENABLE_TESTING)
+  set(GMCL_TEST_DEFINITIONS SHARED_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/../../../shared/data")
+  catkin_add_gtest(test_gmcl_core
+    test/test_range_scan.cpp
+    test/test_energy_map.cpp
+    test/test_intelligent_filter.cpp
+    test/test_random_injection.cpp
+    test/test_handoff_monitor.cpp)
+  target_link_libraries(test_gmcl_core gmcl_handoff_sim gtest_main)
+  target_compile_definitions(test_gmcl_core PRIVATE ${GMCL_TEST_DEFINITIONS})
+
+  catkin_add_gtest(test_gmcl_filter test/test_gmcl_filter.cpp)
+  target_link_libraries(test_gmcl_filter gmcl_handoff_sim gtest_main)
+  target_compile_definitions(test_gmcl_filter PRIVATE ${GMCL_TEST_DEFINITIONS})
+
+  # rostests: simulated bench runs (the bag is written by the test) with a fake graph localizer.
+  find_package(rostest REQUIRED)
+  add_executable(make_scenario_bag test/make_scenario_bag.cpp)
+  target_link_libraries(make_scenario_bag gmcl_handoff_sim ${OGM2PGBM_ROS_LIBRARY} ${catkin_LIBRARIES})
+  set(SHARED_DATA_DIR ${CMAKE_CURRENT_SOURCE_DIR}/../../../shared/data)
+  set(MAKE_SCENARIO_BAG ${CATKIN_DEVEL_PREFIX}/${CATKIN_PACKAGE_BIN_DESTINATION}/make_scenario_bag)
+  # The Python test nodes, where roslaunch finds a package's executables (devel space).
+  foreach(script fake_graph_localizer.py test_scenario.py test_bad_input.py)
+    configure_file(test/${script} ${CATKIN_DEVEL_PREFIX}/${CATKIN_PACKAGE_BIN_DESTINATION}/${script} COPYONLY)
+  endforeach()
+  configure_file(test/scenario.test.in ${CMAKE_CURRENT_BINARY_DIR}/test/scenario.test @ONLY)
+  add_rostest(${CMAKE_CURRENT_BINARY_DIR}/test/scenario.test ARGS scenario:=1 DEPENDENCIES make_scenario_bag)
+  add_rostest(${CMAKE_CURRENT_BINARY_DIR}/test/scenario.test ARGS scenario:=2 DEPENDENCIES make_scenario_bag)
+  add_rostest(test/bad_input.test)
+endif()

@@ -1,0 +1,139 @@
+// GMCL (Alshikh Khalil & Hatem 2021) on MRPT 2.5: MRPT's KLD particle filter, likelihood field and
+// odometry motion model, plus what GMCL adds over AMCL (SER spread and injection, optimal filter,
+// intelligent filter). ROS-free: the nodelet feeds it scans and odometry poses.
+#pragma once
+
+#include <mrpt/bayes/CParticleFilter.h>
+#include <mrpt/math/CMatrixFixed.h>
+#include <mrpt/math/TPose2D.h>
+#include <mrpt/obs/CActionRobotMovement2D.h>
+
+#include <memory>
+#include <random>
+#include <string>
+#include <vector>
+
+#include "bim_map_server/occupancy_map.h"
+#include "gmcl_handoff/energy_map.h"
+#include "gmcl_handoff/gmcl_config.h"
+#include "gmcl_handoff/intelligent_filter.h"
+#include "gmcl_handoff/random_injection.h"
+#include "gmcl_handoff/range_scan.h"
+
+namespace mrpt::maps {
+class COccupancyGridMap2D;
+}
+
+namespace gmcl_handoff {
+
+namespace internal {
+class GmclParticles;
+}
+
+// The filter's belief about base_link in the map frame after its last update.
+struct GmclEstimate {
+  bool valid = false;
+  double stamp = 0.0;                 // scan time of the update [s]
+  mrpt::math::TPose2D pose;           // weighted mean of the particles
+  mrpt::math::CMatrixDouble33 cov;    // x, y, yaw covariance of the particle set [m², m·rad, rad²]
+  size_t particles = 0;
+  double match_score = 0.0;           // share of the used beams whose range agrees with the map at `pose`
+};
+
+// What one call of process() did.
+struct UpdateReport {
+  bool updated = false;         // a filter step ran on this scan
+  std::string skipped;          // why the scan could not be used (empty when updated or merely not moved)
+  bool spread = false;          // this scan (re)initialized the particles (global localization, wake-up)
+  size_t ser_size = 0;          // (candidate, yaw) pairs in this scan's SER, when it was needed
+  size_t injected = 0;          // particles replaced by recovery
+  double injection_probability = 0.0;  // max(0, 1 - w_fast / w_slow) after this scan
+  double log_mean_likelihood = 0.0;    // log of the weighted mean (tempered) scan likelihood
+  size_t intelligent_moves = 0; // particles moved by the intelligent filter
+  size_t likelihood_evaluations = 0;
+  double scan_energy = 0.0;
+  double seconds = 0.0;         // wall time of the step
+};
+
+// Global localization and tracking with GMCL's self-adaptive particle filter on one occupancy grid.
+class GmclFilter {
+ public:
+  enum class State {
+    kUninitialized,  // no initial pose and no global localization yet
+    kSpreadPending,  // the next usable scan spreads the particles (global localization or wake-up)
+    kRunning,
+  };
+
+  explicit GmclFilter(const GmclConfig& config);
+  ~GmclFilter();
+  GmclFilter(const GmclFilter&) = delete;
+  GmclFilter& operator=(const GmclFilter&) = delete;
+
+  // Replaces the map. Throws std::invalid_argument naming the problem (empty grid, rotated origin).
+  // The particles are kept; the energy map is rebuilt at the next scan.
+  void setMap(const bim_map_server::OccupancyMap& map);
+  bool hasMap() const { return static_cast<bool>(grid_); }
+  // Free candidate positions of the energy map (0 before it is built or when the map has no free space).
+  size_t candidateCount() const { return energy_ ? energy_->size() : 0; }
+
+  // Gaussian particles around a pose (initial_pose_*, /initialpose).
+  void initializeAround(const mrpt::math::TPose2D& pose, const mrpt::math::CMatrixDouble33& cov);
+  // Global localization: the next usable scan spreads spread_particles over its SER (use_ser) or over the
+  // map's free space (AMCL-like).
+  void requestGlobalLocalization();
+  // After the graph localizer lost track: the next scan spreads a global localization plus
+  // wake_local_fraction x spread_particles around the last good pose, so both a slip and a kidnapping recover.
+  void requestRelocalization(const mrpt::math::TPose2D& last_good);
+
+  // One scan with the odometry pose (odom -> base_link) at its time. Runs a filter step when the robot
+  // moved update_min_d / update_min_a since the last step, when a spread is pending, or when `force`
+  // (request_nomotion_update).
+  UpdateReport process(const mrpt::math::TPose2D& odom, const RangeScan& scan, bool force = false);
+
+  State state() const { return state_; }
+  const GmclEstimate& estimate() const { return estimate_; }
+  std::vector<mrpt::math::TPose2D> particlePoses() const;
+  std::vector<double> particleLogWeights() const;
+  // The SER of the last scan that needed one, and the energy map it indexes (null before the first scan).
+  const SimilarEnergyRegion& lastSer() const { return last_ser_; }
+  const EnergyMap* energyMap() const { return energy_.get(); }
+  const GmclConfig& config() const { return config_; }
+  bool isFree(double x, double y) const;
+
+ private:
+  void ensureEnergyMap(const RangeScan& scan, const RangeLimits& limits);
+  const SimilarEnergyRegion& serFor(const RangeScan& scan, const RangeLimits& limits, UpdateReport* report);
+  // n base_link poses from the SER (use_ser) or uniform over the free cells; empty without free space.
+  std::vector<mrpt::math::TPose2D> drawGlobalPoses(size_t n, const RangeScan& scan, const RangeLimits& limits,
+                                                   UpdateReport* report);
+  bool spread(const RangeScan& scan, const RangeLimits& limits, UpdateReport* report);
+  double logLikelihood(const mrpt::obs::CObservation& obs, const mrpt::math::TPose2D& pose,
+                       UpdateReport* report) const;
+  void step(const mrpt::math::TPose2D& delta, const mrpt::obs::CObservation& obs, const RangeScan& scan,
+            const RangeLimits& limits, UpdateReport* report);
+  void updateEstimate(const RangeScan& scan, const RangeLimits& limits);
+  mrpt::obs::CActionRobotMovement2D::TMotionModelOptions motionOptions() const;
+
+  GmclConfig config_;
+  mrpt::bayes::CParticleFilter pf_;
+  std::unique_ptr<internal::GmclParticles> particles_;
+  std::shared_ptr<mrpt::maps::COccupancyGridMap2D> grid_;
+  bim_map_server::OccupancyMap map_;
+  std::unique_ptr<ogm2pgbm::RayCaster> caster_;  // over map_
+  std::unique_ptr<EnergyMap> energy_;
+  RandomInjection injection_;
+  IntelligentFilter intelligent_;
+  std::mt19937_64 rng_;
+
+  State state_ = State::kUninitialized;
+  bool relocalize_ = false;
+  mrpt::math::TPose2D last_good_;
+  mrpt::math::TPose2D last_odom_;
+  bool have_odom_ = false;
+  GmclEstimate estimate_;
+  SimilarEnergyRegion last_ser_;
+  double last_ser_stamp_ = -1.0;
+  double last_scan_energy_ = 0.0;
+};
+
+}  // namespace gmcl_handoff

@@ -1,0 +1,303 @@
+// The GMCL filter on synthetic runs through the original project's office (scans cast with ogm2pgbm's
+// RayCaster, drifting odometry): convergence, tracking, kidnapping, each GMCL switch, bad input.
+#include <gtest/gtest.h>
+
+#include <limits>
+
+#include "gmcl_handoff/gmcl_filter.h"
+#include "gmcl_handoff/simulation.h"
+#include "test_support.h"
+
+namespace gmcl_handoff {
+namespace {
+
+using mrpt::math::TPose2D;
+
+class GmclFilterTest : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    map_ = new bim_map_server::OccupancyMap(bim_map_server::loadMap(test::ogmEmptyYaml()));
+    path_ = new std::vector<ogm2pgbm::Pose2D>(sim::coveragePath(*map_, 0.1));
+  }
+  static void TearDownTestSuite() {
+    delete map_;
+    delete path_;
+  }
+
+  static sim::Run run(size_t start, double duration, double kidnap_time = -1.0, uint64_t seed = 1) {
+    sim::SimulationOptions o;
+    o.start_index = start;
+    o.duration = duration;
+    o.kidnap_time = kidnap_time;
+    o.seed = seed;
+    o.odometry.seed = seed;
+    return sim::simulate(*map_, *path_, o);
+  }
+
+  static GmclConfig config(uint32_t seed = 1) {
+    GmclConfig c;
+    c.seed = seed;
+    c.energy.threads = 2;
+    return c;
+  }
+
+  static TPose2D odom(const sim::Step& s) { return {s.odom.x, s.odom.y, s.odom.yaw}; }
+
+  static double error(const GmclFilter& f, const sim::Step& s) {
+    return std::hypot(f.estimate().pose.x - s.truth.x, f.estimate().pose.y - s.truth.y);
+  }
+  static double yawError(const GmclFilter& f, const sim::Step& s) {
+    return std::abs(mrpt::math::wrapToPi(f.estimate().pose.phi - s.truth.yaw));
+  }
+
+  // Feeds steps [from, to) and returns the time of the first update within `tolerance` m of the truth
+  // that stayed within it until `to` (infinity if none).
+  static double feed(GmclFilter& f, const sim::Run& r, size_t from, size_t to, double tolerance = 0.5,
+                     std::vector<UpdateReport>* reports = nullptr) {
+    double since = std::numeric_limits<double>::infinity();
+    for (size_t k = from; k < std::min(to, r.steps.size()); ++k) {
+      const auto rep = f.process(odom(r.steps[k]), sim::toRangeScan(r, r.steps[k]));
+      if (reports) reports->push_back(rep);
+      if (!rep.updated) continue;
+      const bool ok = error(f, r.steps[k]) < tolerance && yawError(f, r.steps[k]) < 0.2;
+      if (ok && !std::isfinite(since)) since = r.steps[k].t;
+      if (!ok) since = std::numeric_limits<double>::infinity();
+    }
+    return since;
+  }
+
+  // Share of particles whose laser pose has a map energy within the threshold of the scan's.
+  static double shareInSer(const GmclFilter& f, const RangeScan& scan) {
+    const EnergyMap& e = *f.energyMap();
+    const double es = scanEnergy(scan, effectiveLimits(scan, -1, -1), e.yawStep());
+    size_t in = 0;
+    const auto poses = f.particlePoses();
+    for (const auto& p : poses) {
+      const TPose2D l = (mrpt::poses::CPose2D(p) + mrpt::poses::CPose2D(scan.laser_pose)).asTPose();
+      const long c = e.nearestCandidate(l.x, l.y);
+      if (c < 0) continue;
+      const double d = e.energy(c, e.yawBin(l.phi)) - es;
+      const double thr = f.config().ser_energy_threshold + 1e-6;
+      in += d < thr && d > -thr - f.config().ser_clutter_margin;
+    }
+    return static_cast<double>(in) / poses.size();
+  }
+
+  static bim_map_server::OccupancyMap* map_;
+  static std::vector<ogm2pgbm::Pose2D>* path_;
+};
+
+bim_map_server::OccupancyMap* GmclFilterTest::map_ = nullptr;
+std::vector<ogm2pgbm::Pose2D>* GmclFilterTest::path_ = nullptr;
+
+TEST_F(GmclFilterTest, GlobalLocalizationConvergesToTheTruePose) {
+  for (const size_t start : {0u, 700u}) {
+    const sim::Run r = run(start, 40.0);
+    GmclFilter f(config());
+    f.setMap(*map_);
+    f.requestGlobalLocalization();
+    std::vector<UpdateReport> reports;
+    const double since = feed(f, r, 0, r.steps.size(), 0.3, &reports);
+    EXPECT_LT(since - r.steps.front().t, 25.0) << "start " << start;
+    EXPECT_LT(error(f, r.steps.back()), 0.3);
+    EXPECT_LT(f.estimate().cov(0, 0), 0.05);
+    EXPECT_LT(f.estimate().cov(1, 1), 0.05);
+    EXPECT_LT(f.estimate().cov(2, 2), 0.05);
+    EXPECT_GT(f.estimate().match_score, 0.8);
+    EXPECT_TRUE(reports.front().spread);
+    EXPECT_GT(reports.front().ser_size, 0u);
+  }
+}
+
+TEST_F(GmclFilterTest, TracksFromAnInitialPose) {
+  const sim::Run r = run(300, 20.0);
+  GmclConfig c = config();
+  c.use_ser = c.use_optimal = c.use_intelligent = false;  // the AMCL-like baseline
+  GmclFilter f(c);
+  f.setMap(*map_);
+  const auto& s0 = r.steps.front().truth;
+  mrpt::math::CMatrixDouble33 cov;
+  cov.setZero();
+  cov(0, 0) = cov(1, 1) = 0.25;
+  cov(2, 2) = 0.07;
+  f.initializeAround({s0.x + 0.3, s0.y - 0.2, s0.yaw + 0.1}, cov);
+  const double since = feed(f, r, 0, r.steps.size(), 0.2);
+  EXPECT_LT(since - r.steps.front().t, 8.0);
+  EXPECT_LT(error(f, r.steps.back()), 0.2);
+}
+
+TEST_F(GmclFilterTest, RecoversFromAKidnappingOnItsOwn) {
+  const sim::Run r = run(0, 75.0, 30.0);
+  ASSERT_LT(r.kidnap_step, r.steps.size());
+  GmclFilter f(config());
+  f.setMap(*map_);
+  f.requestGlobalLocalization();
+  std::vector<UpdateReport> reports;
+  ASSERT_TRUE(std::isfinite(feed(f, r, 0, r.kidnap_step, 0.3)));
+  const double since = feed(f, r, r.kidnap_step, r.steps.size(), 0.5, &reports);
+  EXPECT_LT(since - r.steps[r.kidnap_step].t, 30.0);
+  size_t injected = 0;
+  for (const auto& rep : reports) injected += rep.injected;
+  EXPECT_GT(injected, 0u);
+}
+
+TEST_F(GmclFilterTest, SerSwitchDecidesWhereTheGlobalSpreadGoes) {
+  const sim::Run r = run(100, 1.0);
+  const RangeScan scan = sim::toRangeScan(r, r.steps.front());
+  for (const bool use_ser : {true, false}) {
+    GmclConfig c = config();
+    c.use_ser = use_ser;
+    c.use_intelligent = false;  // keep the spread as drawn
+    GmclFilter f(c);
+    f.setMap(*map_);
+    f.requestGlobalLocalization();
+    const UpdateReport rep = f.process(odom(r.steps.front()), scan);
+    ASSERT_TRUE(rep.updated) << rep.skipped;
+    EXPECT_TRUE(rep.spread);
+    EXPECT_EQ(f.particlePoses().size(), static_cast<size_t>(c.spread_particles));
+    if (use_ser) {
+      EXPECT_GT(rep.ser_size, 0u);
+      EXPECT_GT(shareInSer(f, scan), 0.99);
+    } else {
+      GmclConfig probe = config();
+      GmclFilter g(probe);  // only for its energy map
+      g.setMap(*map_);
+      g.requestGlobalLocalization();
+      g.process(odom(r.steps.front()), scan);
+      // Uniform free space: most particles have energies unlike the scan's (shareInSer needs g's map).
+      const EnergyMap& e = *g.energyMap();
+      const double es = scanEnergy(scan, effectiveLimits(scan, -1, -1), e.yawStep());
+      size_t in = 0, n = 0;
+      for (const auto& p : f.particlePoses()) {
+        const TPose2D l = (mrpt::poses::CPose2D(p) + mrpt::poses::CPose2D(scan.laser_pose)).asTPose();
+        const long cand = e.nearestCandidate(l.x, l.y);
+        if (cand < 0) continue;
+        ++n;
+        in += std::abs(e.energy(cand, e.yawBin(l.phi)) - es) < 0.05;
+      }
+      EXPECT_LT(static_cast<double>(in) / n, 0.6);
+    }
+  }
+}
+
+TEST_F(GmclFilterTest, OptimalSwitchTriesNAuxMotionSamplesPerParticle) {
+  const sim::Run r = run(200, 3.0);
+  double mean_best[2] = {0, 0};
+  for (const bool optimal : {false, true}) {
+    GmclConfig c = config(5);
+    c.use_optimal = optimal;
+    c.use_intelligent = false;
+    c.recovery_alpha_slow = c.recovery_alpha_fast = 0.0;
+    c.odom_alpha1 = c.odom_alpha2 = c.odom_alpha3 = c.odom_alpha4 = 0.6;  // wide motion noise
+    GmclFilter f(c);
+    f.setMap(*map_);
+    const auto& s0 = r.steps.front().truth;
+    mrpt::math::CMatrixDouble33 cov;
+    cov.setZero();
+    cov(0, 0) = cov(1, 1) = 0.01;
+    cov(2, 2) = 0.005;
+    f.initializeAround({s0.x, s0.y, s0.yaw}, cov);
+    f.process(odom(r.steps[0]), sim::toRangeScan(r, r.steps[0]));  // first scan: no motion
+    size_t k = 1;
+    UpdateReport rep;
+    for (; k < r.steps.size() && !rep.updated; ++k) rep = f.process(odom(r.steps[k]), sim::toRangeScan(r, r.steps[k]));
+    ASSERT_TRUE(rep.updated);
+    const size_t n = f.particlePoses().size();
+    EXPECT_EQ(rep.likelihood_evaluations, optimal ? n * c.optimal_samples : n);
+    // Keeping the best of N_aux samples leaves the particles nearer the truth.
+    double sum = 0;
+    for (const auto& p : f.particlePoses()) sum += std::hypot(p.x - r.steps[k - 1].truth.x, p.y - r.steps[k - 1].truth.y);
+    mean_best[optimal] = sum / n;
+  }
+  EXPECT_LT(mean_best[1], 0.8 * mean_best[0]);
+}
+
+TEST_F(GmclFilterTest, IntelligentSwitchMovesLowWeightParticles) {
+  const sim::Run r = run(400, 1.0);
+  for (const bool intelligent : {false, true}) {
+    GmclConfig c = config();
+    c.use_intelligent = intelligent;
+    GmclFilter f(c);
+    f.setMap(*map_);
+    f.requestGlobalLocalization();
+    const UpdateReport rep = f.process(odom(r.steps.front()), sim::toRangeScan(r, r.steps.front()));
+    ASSERT_TRUE(rep.updated);
+    if (intelligent) {
+      // A third of the low-weight particles, less the moves into walls; after a global spread almost all
+      // particles are below the mean weight.
+      EXPECT_GT(rep.intelligent_moves, static_cast<size_t>(0.2 * c.spread_particles));
+      EXPECT_LE(rep.intelligent_moves, static_cast<size_t>(c.spread_particles / 3 + 1));
+    } else {
+      EXPECT_EQ(rep.intelligent_moves, 0u);
+    }
+  }
+}
+
+TEST_F(GmclFilterTest, RecoverySwitchInjectsOnlyWhenEnabled) {
+  const sim::Run r = run(0, 45.0, 20.0);
+  for (const bool recovery : {false, true}) {
+    GmclConfig c = config();
+    if (!recovery) c.recovery_alpha_slow = c.recovery_alpha_fast = 0.0;
+    GmclFilter f(c);
+    f.setMap(*map_);
+    f.requestGlobalLocalization();
+    std::vector<UpdateReport> reports;
+    feed(f, r, 0, r.steps.size(), 0.5, &reports);
+    size_t injected = 0;
+    for (const auto& rep : reports) injected += rep.injected;
+    if (recovery) EXPECT_GT(injected, 0u);
+    else EXPECT_EQ(injected, 0u);
+  }
+}
+
+TEST_F(GmclFilterTest, SkipsBadScansWithAReasonAndKeepsWorking) {
+  const sim::Run r = run(500, 5.0);
+  GmclFilter f(config());
+  f.setMap(*map_);
+  f.requestGlobalLocalization();
+  RangeScan scan = sim::toRangeScan(r, r.steps.front());
+  const TPose2D o = odom(r.steps.front());
+  RangeScan bad = scan;
+  bad.ranges.assign(bad.ranges.size(), std::numeric_limits<float>::quiet_NaN());
+  EXPECT_FALSE(f.process(o, bad).skipped.empty());
+  bad.ranges.assign(bad.ranges.size(), std::numeric_limits<float>::infinity());
+  EXPECT_FALSE(f.process(o, bad).skipped.empty());
+  bad.ranges.clear();
+  EXPECT_FALSE(f.process(o, bad).skipped.empty());
+  bad = scan;
+  for (size_t i = 0; i < bad.ranges.size(); i += 2) bad.ranges[i] = (i % 4) ? -1.0f : -std::numeric_limits<float>::infinity();
+  const UpdateReport half = f.process(o, bad);  // half the beams broken: still usable
+  EXPECT_TRUE(half.updated) << half.skipped;
+  EXPECT_TRUE(std::isfinite(f.estimate().pose.x));
+  EXPECT_TRUE(std::isfinite(feed(f, r, 1, r.steps.size(), 1e9)));
+}
+
+TEST_F(GmclFilterTest, GlobalLocalizationOnAMapWithoutFreeSpaceIsSkipped) {
+  bim_map_server::OccupancyMap solid(100, 100, 0.05, 0, 0, bim_map_server::kOccupied);
+  for (const bool use_ser : {true, false}) {
+    GmclConfig c = config();
+    c.use_ser = use_ser;
+    GmclFilter f(c);
+    f.setMap(solid);
+    f.requestGlobalLocalization();
+    const sim::Run r = run(0, 1.0);
+    const UpdateReport rep = f.process(odom(r.steps.front()), sim::toRangeScan(r, r.steps.front()));
+    EXPECT_FALSE(rep.updated);
+    EXPECT_NE(rep.skipped.find("no free space"), std::string::npos) << rep.skipped;
+    EXPECT_EQ(f.state(), GmclFilter::State::kSpreadPending);
+  }
+}
+
+TEST_F(GmclFilterTest, RejectsUnusableMaps) {
+  GmclFilter f(config());
+  EXPECT_THROW(f.setMap(bim_map_server::OccupancyMap()), std::invalid_argument);
+  bim_map_server::OccupancyMap rotated(10, 10, 0.05, 0, 0, 0);
+  rotated.origin_yaw = 0.3;
+  EXPECT_THROW(f.setMap(rotated), std::invalid_argument);
+  EXPECT_FALSE(f.hasMap());
+  const sim::Run r = run(0, 1.0);
+  EXPECT_EQ(f.process(odom(r.steps.front()), sim::toRangeScan(r, r.steps.front())).skipped, "no map yet");
+}
+
+}  // namespace
+}  // namespace gmcl_handoff
