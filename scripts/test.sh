@@ -15,6 +15,10 @@ status=0
 colcon test --base-paths src --return-code-on-test-failure \
   --event-handlers console_cohesion+ "$@" || status=$?
 colcon test-result --test-result-base build --verbose || status=$?
+# The scenario bench (bench/, not a colcon package): generator, simulator, metrics, one end-to-end run.
+printf '\033[1;34m[test]\033[0m bench tests\n'
+mkdir -p build/bench
+"$ROOT/bench/tests/run_tests.sh" --junitxml="$ROOT/build/bench/pytest-bench.xml" || status=$?
 if [ "$status" -ne 0 ]; then
   printf '\033[1;31m[test] FAILED\033[0m\n'
 else

@@ -1,0 +1,82 @@
+# The scenario bench's method registry (format: bench/README.md, "Method registry").
+# Placeholders: {map} as-designed map yaml, {pbstream} its pose-graph map (ogm2pgbm, made on demand),
+# {x0} {y0} {yaw0} the sequence's first ground-truth pose, {seed} {run} {sequence} {bench} {workspace}.
+# A method whose required package is not installed (rospack find fails) or whose launch file is missing is
+# skipped with the reason in results.md.
+methods:
+  odometry:
+    kind: offline
+    estimator: odometry
+    description: dead reckoning, the wheel odometry anchored at the first ground-truth pose (the floor every localizer must beat)
+
+  amcl_like:
+    kind: tracking
+    description: our GMCL nodelet as a plain particle filter (self-adaptive, optimal and intelligent filters off), started at the true pose
+    requires: [gmcl_handoff]
+    launch: gmcl_handoff gmcl.launch
+    args:
+      map: "{map}"
+      initial_pose_x: "{x0}"
+      initial_pose_y: "{y0}"
+      initial_pose_a: "{yaw0}"
+      scan: /scan
+      use_sim_time: true
+      use_ser: false
+      use_optimal: false
+      use_intelligent: false
+    estimate: {topic: /gmcl_pose}
+    stochastic: true
+
+  gmcl:
+    kind: tracking
+    description: GMCL (all filters on), started at the true pose
+    requires: [gmcl_handoff]
+    launch: gmcl_handoff gmcl.launch
+    args: {map: "{map}", initial_pose_x: "{x0}", initial_pose_y: "{y0}", initial_pose_a: "{yaw0}", scan: /scan, use_sim_time: true}
+    estimate: {topic: /gmcl_pose}
+    stochastic: true
+
+  amcl_like_global:
+    kind: global
+    description: the plain particle filter, global localization (no initial pose)
+    requires: [gmcl_handoff]
+    launch: gmcl_handoff gmcl.launch
+    args: {map: "{map}", global: true, scan: /scan, use_sim_time: true, use_ser: false, use_optimal: false, use_intelligent: false}
+    estimate: {topic: /gmcl_pose}
+    stochastic: true
+
+  gmcl_global:
+    kind: global
+    description: GMCL global localization (particles spread over the similar-energy region)
+    requires: [gmcl_handoff]
+    launch: gmcl_handoff gmcl.launch
+    args: {map: "{map}", global: true, scan: /scan, use_sim_time: true}
+    estimate: {topic: /gmcl_pose}
+    stochastic: true
+
+  graph_localizer:
+    kind: tracking
+    description: the graph-based localizer on the pose-graph map from ogm2pgbm, started at the true pose
+    requires: [graph_localizer]
+    launch: graph_localizer graph_localizer.launch
+    args: {pbstream: "{pbstream}", initial_pose_x: "{x0}", initial_pose_y: "{y0}", initial_pose_a: "{yaw0}", scan: /scan, use_sim_time: true}
+    estimate: {topic: /graph_pose}
+    stochastic: false
+
+  graph_localizer_global:
+    kind: global
+    description: the graph-based localizer without an initial pose (its own global localization)
+    requires: [graph_localizer]
+    launch: graph_localizer graph_localizer.launch
+    args: {pbstream: "{pbstream}", scan: /scan, use_sim_time: true}
+    estimate: {topic: /graph_pose}
+    stochastic: false
+
+  full_system:
+    kind: global
+    description: the whole pipeline (GMCL global localization handing over to the graph localizer); its launch arguments are assumed until the file exists
+    requires: ["{workspace}/launch/localization.launch", gmcl_handoff, graph_localizer]
+    launch: "{workspace}/launch/localization.launch"
+    args: {map: "{map}", pbstream: "{pbstream}", use_sim_time: true}
+    estimate: {tf: [map, odom]}
+    stochastic: true
