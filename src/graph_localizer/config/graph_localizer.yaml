@@ -21,6 +21,9 @@ global_localization_min_score: 0.6
 lost_score: 0.1
 lost_score_relative: 0.6
 lost_timeout: 2.0
+relocalization_margin: 0.25    # a relocalization candidate must score this much more than the tracked pose
+max_violation_fraction: 0.1    # ... and have less than this share of its scan behind walls (clutter only shortens beams)
+violation_distance: 0.15       # m behind the free-space boundary that counts as behind a wall
 transform_tolerance: 0.1
 scan_tf_timeout: 0.5        # s a scan may wait for odom tf (measured in newer scans) before it is dropped
 tf_max_translation_rate: 0.2

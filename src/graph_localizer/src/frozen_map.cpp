@@ -42,6 +42,12 @@ FrozenMap::FrozenMap(const ogm2pgbm::PoseGraphMap& map, const MatchingGridOption
   for (const auto& n : map.nodes) node_poses_.push_back(toPose2(n.global_pose));
   ogm2pgbm::SubmapRenderOptions render;
   render.resolution = submaps_.front().grid->resolution();
+  // The same classification as each submap's own grid: any evidence decides. With the renderer's default
+  // 0.35 / 0.65 (a picture's thresholds), a room seen by only a few scans (a dead end at the end of the
+  // coverage path: Cartographer's miss odds need ~15 scans to reach 0.35) would be unknown, and its walls'
+  // free side missing from the fused grid.
+  render.free_threshold = options.occupied_probability;
+  render.occupied_threshold = options.occupied_probability;
   rendered_ = ogm2pgbm::renderSubmaps(map, render);
   merged_ = MatchingGrid::fromOccupancyMap(rendered_, options);
 }

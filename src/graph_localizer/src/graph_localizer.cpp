@@ -75,13 +75,25 @@ double GraphLocalizer::trackingScore(const Pose2& pose, const std::vector<Eigen:
   return static_cast<double>(inliers) / points.size();
 }
 
+double GraphLocalizer::violationFraction(const Pose2& pose, const std::vector<Eigen::Vector2d>& points) const {
+  if (points.empty()) return 0.0;
+  // The fused grid's signed distance saturates at its truncation t (t·tanh(d/t)); compare in that scale.
+  const double t = config_.grid.truncation;
+  const double limit = -t * std::tanh(config_.violation_distance / t);
+  size_t beyond = 0;
+  for (const auto& p : points) beyond += map_->merged().signedDistanceAt(pose * p) < limit;
+  return static_cast<double>(beyond) / points.size();
+}
+
 bool GraphLocalizer::initialize(double stamp, const std::vector<Eigen::Vector2d>& points, const Pose2& odom,
-                                const Pose2& guess) {
+                                const Pose2& guess, const Acceptance& accept) {
   const std::vector<MatchTarget> targets = frozenTargets(guess);
   // Refine from the search's cell-accurate guess; a weak prior keeps it there if the scan is degenerate.
   const ScanMatch m = ceres_.match(guess, guess, points, targets);
   const double score = trackingScore(m.pose, points);
   if (score < config_.lost_score) return false;
+  const double violation = violationFraction(m.pose, points);
+  if (accept && !accept(score, violation)) return false;
   window_.clear();
   local_submap_.clear();
   WindowNode node;
@@ -108,17 +120,18 @@ bool GraphLocalizer::initialize(double stamp, const std::vector<Eigen::Vector2d>
   last_.new_node = true;
   last_.pose = m.pose;
   last_.score = score;
+  last_.violation = violation;
   last_.covariance = Eigen::Matrix3d::Identity() * 0.01;
   return true;
 }
 
 bool GraphLocalizer::trySearch(double stamp, const std::vector<Eigen::Vector2d>& points, const Pose2& odom, bool global,
-                               const Pose2& center, double linear, double angular) {
+                               const Pose2& center, double linear, double angular, const Acceptance& accept) {
   last_search_stamp_ = stamp;
   const std::vector<Eigen::Vector2d> few = thin(points, static_cast<size_t>(config_.search_max_points));
   const CorrelativeMatch c = global ? search_.matchGlobal(few) : search_.match(center, linear, angular, few, config_.search.min_score);
   if (!c.found) return false;
-  return initialize(stamp, points, odom, c.pose);
+  return initialize(stamp, points, odom, c.pose, accept);
 }
 
 LocalizerUpdate GraphLocalizer::addScan(double stamp, const std::vector<Eigen::Vector2d>& points, const Pose2& odom) {
@@ -190,6 +203,7 @@ LocalizerUpdate GraphLocalizer::addScan(double stamp, const std::vector<Eigen::V
   u.pose = now.pose;
   u.new_node = true;
   u.score = trackingScore(now.pose, points);
+  u.violation = violationFraction(now.pose, points);
 
   // Tracking monitor: the score is judged against what is typical here (clutter lowers it everywhere), with
   // an absolute floor.
@@ -216,7 +230,15 @@ LocalizerUpdate GraphLocalizer::addScan(double stamp, const std::vector<Eigen::V
     } else if (stamp - last_search_stamp_ >= config_.relocalization_period) {
       // Search around the last pose first, the whole map once lost for long.
       const bool global = stamp - lost_since_ > config_.lost_global_after;
-      if (trySearch(stamp, points, odom, global, now.pose, 2.0 * config_.search.linear_search_window, M_PI / 2)) {
+      // A candidate must look like tracking (score above the lost threshold, hardly any of the scan behind
+      // walls) and be clearly better than where the robot is believed to be: in a room whose walls furniture
+      // hides, the true pose scores low too, and a look-alike pose elsewhere can beat it by a little.
+      const double current_score = u.score;
+      const Acceptance accept = [&](double score, double violation) {
+        return score >= threshold && violation < config_.max_violation_fraction &&
+               score >= current_score + config_.relocalization_margin;
+      };
+      if (trySearch(stamp, points, odom, global, now.pose, 2.0 * config_.search.linear_search_window, M_PI / 2, accept)) {
         u.event = "relocalized";
       }
     }

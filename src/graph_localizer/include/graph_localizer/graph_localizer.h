@@ -4,6 +4,7 @@
 #pragma once
 
 #include <memory>
+#include <functional>
 #include <optional>
 #include <string>
 
@@ -23,6 +24,7 @@ struct LocalizerUpdate {
   Pose2 pose;               // robot in the map frame at the scan's time
   Eigen::Matrix3d covariance = Eigen::Matrix3d::Identity();
   double score = 0.0;       // tracking score of the last node, 0..1
+  double violation = 0.0;   // share of the last node's scan points beyond the map's walls, 0..1
   std::string event;        // "initialized", "lost", "relocalized", ... (empty if nothing happened)
 };
 
@@ -49,11 +51,15 @@ class GraphLocalizer {
   const LocalizerConfig& config() const { return config_; }
 
  private:
-  bool initialize(double stamp, const std::vector<Eigen::Vector2d>& points, const Pose2& odom, const Pose2& guess);
+  // Acceptance of a (re)localization candidate after refinement, from its score and violation share.
+  using Acceptance = std::function<bool(double score, double violation)>;
+  bool initialize(double stamp, const std::vector<Eigen::Vector2d>& points, const Pose2& odom, const Pose2& guess,
+                  const Acceptance& accept = nullptr);
   bool trySearch(double stamp, const std::vector<Eigen::Vector2d>& points, const Pose2& odom, bool global,
-                 const Pose2& center, double linear, double angular);
+                 const Pose2& center, double linear, double angular, const Acceptance& accept = nullptr);
   std::vector<MatchTarget> frozenTargets(const Pose2& pose) const;
   double trackingScore(const Pose2& pose, const std::vector<Eigen::Vector2d>& points) const;
+  double violationFraction(const Pose2& pose, const std::vector<Eigen::Vector2d>& points) const;
   std::vector<Eigen::Vector2d> thin(const std::vector<Eigen::Vector2d>& points, size_t n) const;
 
   std::shared_ptr<const FrozenMap> map_;

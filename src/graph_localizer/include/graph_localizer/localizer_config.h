@@ -47,6 +47,13 @@ struct LocalizerConfig {
   double lost_score_relative = 0.6;
   double typical_score_time_constant = 20.0;     // s
   double lost_timeout = 2.0;                     // s
+  // A relocalization candidate (while lost) must score at least the lost threshold and this much more than
+  // the tracked pose, and have less than max_violation_fraction of its scan behind the map's walls (further
+  // than violation_distance behind the free space's boundary): furniture, clutter and people only shorten
+  // beams, so at the true pose hardly any point lies behind a wall, while a look-alike pose has some.
+  double relocalization_margin = 0.25;
+  double max_violation_fraction = 0.1;
+  double violation_distance = 0.15;              // m (shifted partitions move walls by up to ~0.15 m)
   double relocalization_period = 1.0;            // s between searches while initializing or lost
   double lost_global_after = 10.0;               // s lost before whole-map searches start
 };
