@@ -4,11 +4,13 @@ voxel_filter_size: 0.05
 max_points: 400
 min_range: 0.1
 max_range: 30.0
-truncation: 0.15
+truncation: 0.08
 occupied_space_weight: 1.0
 translation_weight: 0.1
 rotation_weight: 0.1
 window_size: 30
+odometry_translation_sigma_per_meter: 0.03
+odometry_rotation_sigma_per_radian: 0.05
 use_local_submap: true
 local_submap_weight: 0.5
 motion_filter_max_time_seconds: 0.5
@@ -21,6 +23,7 @@ global_localization_min_score: 0.6
 lost_score: 0.1
 lost_score_relative: 0.6
 lost_timeout: 2.0
+initial_search_timeout: 1.0    # s: a given pose whose search finds nothing is taken as is (odometry-propagated)
 relocalization_margin: 0.25    # a relocalization candidate must score this much more than the tracked pose
 max_violation_fraction: 0.1    # ... and have less than this share of its scan behind walls (clutter only shortens beams)
 violation_distance: 0.15       # m behind the free-space boundary that counts as behind a wall

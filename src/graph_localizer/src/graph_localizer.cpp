@@ -22,8 +22,11 @@ GraphLocalizer::GraphLocalizer(std::shared_ptr<const FrozenMap> map, const Local
       window_(config.window),
       local_submap_(config.local_submap, config.grid) {}
 
-void GraphLocalizer::setPose(const Pose2& pose, bool search) {
+void GraphLocalizer::setPose(const Pose2& pose, bool search, bool trusted) {
+  pending_trusted_ = trusted;
   pending_pose_ = pose;
+  pending_odom_.reset();
+  pending_since_ = -1.0;
   pending_search_ = search;
   global_ = false;
   state_ = LocalizerState::kInitializing;
@@ -152,9 +155,19 @@ LocalizerUpdate GraphLocalizer::addScan(double stamp, const std::vector<Eigen::V
   if (state_ == LocalizerState::kInitializing) {
     bool ok = false;
     if (pending_pose_) {
-      ok = pending_search_ ? trySearch(stamp, points, odom, false, *pending_pose_, config_.search.linear_search_window,
+      // The given pose holds at the first scan after it; later attempts carry it along with odometry.
+      if (!pending_odom_) {
+        pending_odom_ = odom;
+        pending_since_ = stamp;
+      }
+      const Pose2 guess = *pending_pose_ * pending_odom_->between(odom);
+      ok = pending_search_ ? trySearch(stamp, points, odom, false, guess, config_.search.linear_search_window,
                                        config_.search.angular_search_window)
-                           : initialize(stamp, points, odom, *pending_pose_);
+                           : initialize(stamp, points, odom, guess);
+      // A search that finds nothing convincing (clutter hides the walls): trust the given pose, refined by
+      // Ceres, rather than wait while the robot drives on.
+      if (!ok && pending_search_ && pending_trusted_ && stamp - pending_since_ >= config_.initial_search_timeout)
+        ok = initialize(stamp, points, odom, guess);
     } else if (global_ && stamp - last_search_stamp_ >= config_.relocalization_period) {
       ok = trySearch(stamp, points, odom, true, Pose2(), 0.0, 0.0);
     }
@@ -227,8 +240,12 @@ LocalizerUpdate GraphLocalizer::addScan(double stamp, const std::vector<Eigen::V
     if (below_since_ < 0.0) {
       state_ = LocalizerState::kTracking;
       u.event = "recovered";
-    } else if (stamp - last_search_stamp_ >= config_.relocalization_period) {
-      // Search around the last pose first, the whole map once lost for long.
+    } else if (stamp - last_search_stamp_ >= config_.relocalization_period &&
+               (u.violation >= config_.max_violation_fraction || stamp - lost_since_ > config_.lost_global_after)) {
+      // Search around the last pose first, the whole map once lost for long. While the tracked pose stays
+      // physically possible (hardly any of the scan behind a wall: the map is just hidden, e.g. by furniture
+      // in a room whose walls moved), only the whole-map search after lost_global_after may move it: a local
+      // search there finds look-alike poses nearby that score better than the truth.
       const bool global = stamp - lost_since_ > config_.lost_global_after;
       // A candidate must look like tracking (score above the lost threshold, hardly any of the scan behind
       // walls) and be clearly better than where the robot is believed to be: in a room whose walls furniture

@@ -34,11 +34,13 @@ TEST(MatchingGrid, SignedDistanceIsZeroOnTheWallSurface) {
   auto d = [&](double x, double y) { return g.signedDistance(x - g.gridToWorld().x, y - g.gridToWorld().y); };
   // The outer wall's inner face is at x = 0.2: zero there, the distance in front of it, negative in the wall
   // cells seen from the room.
+  const double t = MatchingGridOptions().truncation;  // d' = t tanh(d / t)
+  auto sat = [t](double d) { return t * std::tanh(d / t); };
   EXPECT_NEAR(d(0.2, 2.0), 0.0, 0.005);
-  EXPECT_NEAR(d(0.25, 2.0), 0.05, 0.005);
-  EXPECT_NEAR(d(0.3, 2.0), 0.1 * 0.9, 0.02);   // tanh saturation towards 0.15 m
-  EXPECT_NEAR(d(0.175, 2.0), -0.025, 0.005);   // centre of the wall's visible cell row
-  EXPECT_GT(d(2.0, 2.0), 0.14);                // far from walls: saturated
+  EXPECT_NEAR(d(0.25, 2.0), sat(0.05), 0.005);
+  EXPECT_NEAR(d(0.3, 2.0), sat(0.1), 0.01);
+  EXPECT_NEAR(d(0.175, 2.0), sat(-0.025), 0.005);  // centre of the wall's visible cell row
+  EXPECT_GT(d(2.0, 2.0), 0.95 * t);                // far from walls: saturated
 }
 
 TEST(CeresScanMatcher, RecoversAKnownOffsetAgainstASubmap) {

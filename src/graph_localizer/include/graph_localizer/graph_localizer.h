@@ -33,8 +33,9 @@ class GraphLocalizer {
   GraphLocalizer(std::shared_ptr<const FrozenMap> map, const LocalizerConfig& config);
 
   // Starts from a pose (/initialpose, a hand-off): aligned by a local search (when `search`) and Ceres at the
-  // next scan.
-  void setPose(const Pose2& pose, bool search = true);
+  // next scan. A `trusted` pose (the user's) is taken as is when the search finds nothing for
+  // initial_search_timeout; an untrusted one (GMCL's hand-off, which may be wrong) waits for the search.
+  void setPose(const Pose2& pose, bool search = true, bool trusted = true);
   // Whole-map search at the next scans until a pose scores well enough.
   void startGlobalLocalization();
   // Back to idle (time went backwards: the bag looped).
@@ -70,6 +71,9 @@ class GraphLocalizer {
   LocalSubmap local_submap_;
   LocalizerState state_ = LocalizerState::kIdle;
   std::optional<Pose2> pending_pose_;
+  std::optional<Pose2> pending_odom_;  // odometry at the first scan after the pending pose was given
+  double pending_since_ = -1.0;
+  bool pending_trusted_ = true;
   bool pending_search_ = true;
   bool global_ = false;
   double last_search_stamp_ = -1e300;

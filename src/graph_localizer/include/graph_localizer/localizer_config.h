@@ -54,6 +54,9 @@ struct LocalizerConfig {
   double relocalization_margin = 0.25;
   double max_violation_fraction = 0.1;
   double violation_distance = 0.15;              // m (shifted partitions move walls by up to ~0.15 m)
+  // A given pose (/initialpose, hand-off, initial_pose_*) is searched around; when no candidate scores well
+  // enough for this long, the pose itself (carried along by odometry, refined by Ceres) is taken.
+  double initial_search_timeout = 1.0;           // s
   double relocalization_period = 1.0;            // s between searches while initializing or lost
   double lost_global_after = 10.0;               // s lost before whole-map searches start
 };

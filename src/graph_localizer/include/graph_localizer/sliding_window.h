@@ -15,9 +15,9 @@ struct SlidingWindowOptions {
   // Odometry noise per edge: a floor plus a share of the motion (wheel slip grows with distance and turns;
   // conservative so that scans, not odometry, decide).
   double odometry_translation_sigma = 0.005;  // m
-  double odometry_translation_sigma_per_meter = 0.1;
+  double odometry_translation_sigma_per_meter = 0.03;  // wheel odometry drifts ~2 %; trusting it carries the pose through rooms whose walls furniture hides
   double odometry_rotation_sigma = 0.002;     // rad
-  double odometry_rotation_sigma_per_radian = 0.2;
+  double odometry_rotation_sigma_per_radian = 0.05;
   // Robust loss on match constraints (Cauchy, in units of the constraint's standard deviation): a bad match
   // (clutter, people) is down-weighted instead of dragging the window.
   double match_loss_scale = 3.0;
