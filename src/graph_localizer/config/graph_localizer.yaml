@@ -4,7 +4,7 @@ voxel_filter_size: 0.05
 max_points: 400
 min_range: 0.1
 max_range: 30.0
-truncation: 0.08
+truncation: 0.05
 occupied_space_weight: 1.0
 translation_weight: 0.1
 rotation_weight: 0.1

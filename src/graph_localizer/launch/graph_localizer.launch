@@ -3,9 +3,11 @@
      roslaunch graph_localizer graph_localizer.launch pbstream:=MAP.pbstream [initial_pose_x:= initial_pose_y:= initial_pose_a:=]
                [scan:=/scan] [use_sim_time:=true]
      Without an initial pose it localizes globally (unless wait_for_handoff:=true: then it waits for GMCL).
+     storeys:=MODEL.storeys.yaml instead of pbstream: each storey's <map stem>.pbstream, switched with the map server.
 -->
 <launch>
-  <arg name="pbstream"/>
+  <arg name="pbstream" default=""/>            <!-- the pose-graph map, or: -->
+  <arg name="storeys" default=""/>             <!-- an ifc2ogm storey index: follow the map server's storey topic -->
   <arg name="initial_pose_x" default=""/>
   <arg name="initial_pose_y" default=""/>
   <arg name="initial_pose_a" default="0.0"/>
@@ -28,6 +30,7 @@
         args="load graph_localizer/GraphLocalizerNodelet $(arg _manager)">
     <rosparam file="$(arg config)" command="load"/>
     <param name="pbstream" value="$(arg pbstream)"/>
+    <param name="storeys" value="$(arg storeys)"/>
     <param name="map_frame" value="$(arg map_frame)"/>
     <param name="odom_frame" value="$(arg odom_frame)"/>
     <param name="base_frame" value="$(arg base_frame)"/>

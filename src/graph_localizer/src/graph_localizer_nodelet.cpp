@@ -6,6 +6,7 @@
 #include <ros/ros.h>
 #include <sensor_msgs/LaserScan.h>
 #include <std_msgs/Float32.h>
+#include <std_msgs/String.h>
 #include <std_srvs/Empty.h>
 #include <tf2/utils.h>
 #include <tf2_geometry_msgs/tf2_geometry_msgs.h>
@@ -20,6 +21,7 @@
 #include <pluginlib/class_list_macros.hpp>
 
 #include "bim_map_server/ros_conversions.h"
+#include "bim_map_server/storey_set.h"
 #include "graph_localizer/LocalizationStatus.h"
 #include "graph_localizer/graph_localizer.h"
 #include "graph_localizer/ros_params.h"
@@ -70,8 +72,8 @@ class GraphLocalizerNodelet : public nodelet::Nodelet {
     pnh.param("transform_tolerance", transform_tolerance_, 0.1);
     pnh.param("wait_for_handoff", wait_for_handoff_, false);
     pnh.param("initial_pose_search", initial_pose_search_, true);
-    const LocalizerConfig config = readLocalizerConfig(pnh);
-    preprocessor_ = ScanPreprocessor(config.scan);
+    config_ = readLocalizerConfig(pnh);
+    preprocessor_ = ScanPreprocessor(config_.scan);
     smoother_ = TransformSmoother(readSmootherOptions(pnh));
 
     status_pub_ = nh.advertise<LocalizationStatus>("graph_localizer/status", 1, true);
@@ -82,27 +84,42 @@ class GraphLocalizerNodelet : public nodelet::Nodelet {
     path_pub_ = nh.advertise<nav_msgs::Path>("graph_localizer/path", 1);
     timing_pub_ = nh.advertise<std_msgs::Float32>("graph_localizer/processing_time", 100);
 
-    std::string pbstream;
+    std::string pbstream, storeys;
     pnh.param<std::string>("pbstream", pbstream, "");
-    if (pbstream.empty()) {
-      publishStatus(ros::Time::now(), "no map: set ~pbstream to a .pbstream file");
+    pnh.param<std::string>("storeys", storeys, "");
+    if (pbstream.empty() && storeys.empty()) {
+      publishStatus(ros::Time::now(), "no map: set ~pbstream to a .pbstream file (or ~storeys to a storey index)");
       NODELET_ERROR("graph_localizer: ~pbstream is not set; nothing to localize against");
       return;
     }
-    try {
-      map_ = FrozenMap::load(pbstream, config.grid);
-    } catch (const std::exception& e) {
-      publishStatus(ros::Time::now(), std::string("no map: ") + e.what());
-      NODELET_ERROR("graph_localizer: %s; the nodelet stays up without a map", e.what());
+    if (!pbstream.empty() && !storeys.empty()) {
+      publishStatus(ros::Time::now(), "no map: set only one of ~pbstream and ~storeys");
+      NODELET_ERROR("graph_localizer: both ~pbstream (%s) and ~storeys (%s) are set; set exactly one",
+                    pbstream.c_str(), storeys.c_str());
       return;
     }
-    localizer_ = std::make_unique<GraphLocalizer>(map_, config);
-    NODELET_INFO("graph_localizer: loaded %s: %zu finished submaps (%zu unfinished skipped), %zu nodes",
-                 pbstream.c_str(), map_->submaps().size(), map_->numSkippedUnfinished(), map_->nodePoses().size());
-    const ros::Time now = ros::Time::now();
-    map_pub_.publish(bim_map_server::toOccupancyGridMsg(map_->rendered(), map_frame_, now));
-    frozen_pub_.publish(frozenMapMarkers(*map_, map_frame_, now));
-    startPose();
+    if (!storeys.empty()) {
+      // The storey set: the map follows the map server's `storey` topic (subscribed below, once tf is up).
+      try {
+        storeys_ = bim_map_server::loadStoreySet(storeys);
+      } catch (const std::exception& e) {
+        publishStatus(ros::Time::now(), std::string("no map: ") + e.what());
+        NODELET_ERROR("graph_localizer: %s; the nodelet stays up without a map", e.what());
+        return;
+      }
+      NODELET_INFO("graph_localizer: storey set %s (%s); waiting for the map server's storey topic",
+                   storeys.c_str(), storeys_.listing().c_str());
+      publishStatus(ros::Time::now(), "waiting for the storey topic");
+    } else {
+      try {
+        installMap(FrozenMap::load(pbstream, config_.grid), pbstream);
+      } catch (const std::exception& e) {
+        publishStatus(ros::Time::now(), std::string("no map: ") + e.what());
+        NODELET_ERROR("graph_localizer: %s; the nodelet stays up without a map", e.what());
+        return;
+      }
+      startPose();
+    }
 
     tf_buffer_ = std::make_unique<tf2_ros::Buffer>(ros::Duration(30.0));
     tf_listener_ = std::make_unique<tf2_ros::TransformListener>(*tf_buffer_, nh);
@@ -119,15 +136,82 @@ class GraphLocalizerNodelet : public nodelet::Nodelet {
     handoff_sub_ = nh.subscribe("handoff/pose", 2, &GraphLocalizerNodelet::onHandoff, this);
     gmcl_status_sub_ = nh.subscribe("gmcl/status", 2, &GraphLocalizerNodelet::onGmclStatus, this);
     global_srv_ = nh.advertiseService("graph_localizer/global_localization", &GraphLocalizerNodelet::onGlobal, this);
+    if (!storeys_.storeys.empty()) storey_sub_ = nh.subscribe("storey", 2, &GraphLocalizerNodelet::onStorey, this);
   }
 
  private:
+  // Makes `map` the one localized against (a fresh localizer) and publishes its renderings.
+  void installMap(std::shared_ptr<FrozenMap> map, const std::string& path) {
+    map_ = std::move(map);
+    localizer_ = std::make_unique<GraphLocalizer>(map_, config_);
+    NODELET_INFO("graph_localizer: loaded %s: %zu finished submaps (%zu unfinished skipped), %zu nodes",
+                 path.c_str(), map_->submaps().size(), map_->numSkippedUnfinished(), map_->nodePoses().size());
+    const ros::Time now = ros::Time::now();
+    map_pub_.publish(bim_map_server::toOccupancyGridMsg(map_->rendered(), map_frame_, now));
+    frozen_pub_.publish(frozenMapMarkers(*map_, map_frame_, now));
+  }
+
+  // The pose-graph map of a storey: `<map stem>.pbstream` beside the storey's map yaml (scripts/build_maps.sh).
+  static std::string storeyPbstream(const bim_map_server::StoreyInfo& storey) {
+    const std::string& yaml = storey.map_yaml;
+    const size_t dot = yaml.find_last_of('.');
+    const size_t slash = yaml.find_last_of('/');
+    const bool has_ext = dot != std::string::npos && (slash == std::string::npos || dot > slash);
+    return (has_ext ? yaml.substr(0, dot) : yaml) + ".pbstream";
+  }
+
+  // The map server serves another storey (switch_storey, e.g. after an elevator ride): load that storey's
+  // pose-graph map and start over on it. Tracking state of the old storey is void; the robot is found again
+  // by GMCL's global localization on the new /map (which wakes on our IDLE) and its hand-off, or by our own
+  // global localization when not waiting for a hand-off.
+  void onStorey(const std_msgs::String::ConstPtr& msg) {
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      if (msg->data == storey_) return;  // the same storey again (a latched repeat)
+    }
+    const int index = storeys_.find(msg->data);
+    std::shared_ptr<FrozenMap> map;
+    std::string path, problem;
+    if (index < 0) {
+      problem = "storey '" + msg->data + "' is not in " + storeys_.index_path + " (available: " + storeys_.listing() + ")";
+    } else {
+      path = storeyPbstream(storeys_.storeys[index]);
+      try {
+        map = FrozenMap::load(path, config_.grid);  // outside the lock: scans keep queueing meanwhile
+      } catch (const std::exception& e) {
+        problem = std::string(e.what()) + " (the pose-graph map of storey '" + msg->data +
+                  "'; make it with: rosrun ogm2pgbm ogm2pgbm " + storeys_.storeys[index].map_yaml + " -o " + path + ")";
+      }
+    }
+    std::lock_guard<std::mutex> lock(mutex_);
+    const bool first = storey_.empty();
+    storey_ = msg->data;
+    smoother_.clear();
+    path_.poses.clear();
+    publishing_tf_ = false;
+    handoff_pending_ = false;
+    jump_on_next_fix_ = false;
+    last_tf_stamp_ = ros::Time();
+    if (!map) {
+      map_.reset();
+      localizer_.reset();
+      NODELET_ERROR("graph_localizer: %s; no map until another storey is served", problem.c_str());
+      publishStatus(ros::Time::now(), "no map: " + problem);
+      return;
+    }
+    installMap(map, path);
+    if (!first) use_initial_pose_ = false;  // the initial pose was on the first storey
+    startPose();
+    NODELET_INFO("graph_localizer: storey '%s'", storey_.c_str());
+    publishStatus(ros::Time::now(), "storey " + storey_ + ": " + (wait_for_handoff_ && !first ? "waiting for a hand-off" : "started"));
+  }
+
   // The pose to start from: the initial_pose_* parameters, else global localization (unless waiting for
   // GMCL's hand-off).
   void startPose() {
     ros::NodeHandle& pnh = getPrivateNodeHandle();
     double x, y, a;
-    if (pnh.getParam("initial_pose_x", x) && pnh.getParam("initial_pose_y", y)) {
+    if (use_initial_pose_ && pnh.getParam("initial_pose_x", x) && pnh.getParam("initial_pose_y", y)) {
       pnh.param("initial_pose_a", a, 0.0);
       localizer_->setPose(Pose2(x, y, a), initial_pose_search_);
       NODELET_INFO("graph_localizer: starting at initial pose (%.2f, %.2f, %.2f)", x, y, a);
@@ -141,6 +225,7 @@ class GraphLocalizerNodelet : public nodelet::Nodelet {
 
   void onScanMessage(const sensor_msgs::LaserScan::ConstPtr& scan) {
     std::lock_guard<std::mutex> lock(mutex_);
+    if (!localizer_) return;  // a storey set before its first storey, or a storey without a pose-graph map
     const ros::Time stamp = scan->header.stamp;
     if (!last_received_stamp_.isZero() && stamp + ros::Duration(0.5) < last_received_stamp_) {
       // Time went backwards (a bag looping): forget everything, as AMCL does.
@@ -166,7 +251,7 @@ class GraphLocalizerNodelet : public nodelet::Nodelet {
   // Processes the waiting scans, oldest first, as far as odometry covers them; drops (with a warning) a scan that
   // still has no transform when scans scan_tf_timeout newer have arrived.
   void drainScans() {
-    while (!pending_scans_.empty()) {
+    while (localizer_ && !pending_scans_.empty()) {
       const sensor_msgs::LaserScan::ConstPtr scan = pending_scans_.front();
       std::string error;
       const bool ready = tf_buffer_->canTransform(odom_frame_, base_frame_, scan->header.stamp, &error) &&
@@ -290,10 +375,18 @@ class GraphLocalizerNodelet : public nodelet::Nodelet {
     tf_broadcaster_.sendTransform(t);
   }
 
+  // The status text in rviz; with GMCL running, also its state and which of the two publishes map -> odom.
   std::string statusText(const LocalizerUpdate& u) const {
-    char buf[160];
-    std::snprintf(buf, sizeof(buf), "graph_localizer: %s%s, score %.2f", toString(u.state),
-                  publishing_tf_ ? " (publishing map->odom)" : "", u.score);
+    char buf[320];
+    int n = std::snprintf(buf, sizeof(buf), "graph_localizer: %s%s, score %.2f", toString(u.state),
+                          publishing_tf_ ? " (publishing map->odom)" : "", u.score);
+    if (gmcl_seen_ && n > 0 && n < static_cast<int>(sizeof(buf))) {
+      static const char* const kStates[] = {"idle", "initializing", "tracking", "lost", "dormant"};
+      const char* gmcl = gmcl_state_ < 5 ? kStates[gmcl_state_] : "?";
+      const char* active = publishing_tf_ ? "graph_localizer" : gmcl_publishing_tf_ ? "gmcl" : "none";
+      std::snprintf(buf + n, sizeof(buf) - n, "\ngmcl: %s, match %.2f\nmap->odom: %s%s%s", gmcl, gmcl_match_score_,
+                    active, storey_.empty() ? "" : ", storey ", storey_.c_str());
+    }
     return buf;
   }
 
@@ -341,7 +434,7 @@ class GraphLocalizerNodelet : public nodelet::Nodelet {
 
   void onInitialPose(const geometry_msgs::PoseWithCovarianceStamped::ConstPtr& msg) {
     std::lock_guard<std::mutex> lock(mutex_);
-    if (!poseInMapFrame(*msg, "/initialpose")) return;
+    if (!localizer_ || !poseInMapFrame(*msg, "/initialpose")) return;
     localizer_->setPose(toPose2(msg->pose.pose), initial_pose_search_);
     jump_on_next_fix_ = true;
     NODELET_INFO("graph_localizer: /initialpose (%.2f, %.2f, %.2f): relocalizing", msg->pose.pose.position.x,
@@ -351,8 +444,8 @@ class GraphLocalizerNodelet : public nodelet::Nodelet {
 
   void onHandoff(const geometry_msgs::PoseWithCovarianceStamped::ConstPtr& msg) {
     std::lock_guard<std::mutex> lock(mutex_);
-    if (!poseInMapFrame(*msg, "hand-off pose")) return;
-    localizer_->setPose(toPose2(msg->pose.pose), true);
+    if (!localizer_ || !poseInMapFrame(*msg, "hand-off pose")) return;
+    localizer_->setPose(toPose2(msg->pose.pose), true, /*trusted=*/false);
     handoff_pending_ = true;
     NODELET_INFO("graph_localizer: hand-off from GMCL at (%.2f, %.2f, %.2f)", msg->pose.pose.position.x,
                  msg->pose.pose.position.y, tf2::getYaw(msg->pose.pose.orientation));
@@ -362,6 +455,9 @@ class GraphLocalizerNodelet : public nodelet::Nodelet {
   void onGmclStatus(const LocalizationStatus::ConstPtr& msg) {
     std::lock_guard<std::mutex> lock(mutex_);
     gmcl_publishing_tf_ = msg->publishing_tf;
+    gmcl_seen_ = true;
+    gmcl_state_ = msg->state;
+    gmcl_match_score_ = msg->match_score;
   }
 
   bool onGlobal(std_srvs::Empty::Request&, std_srvs::Empty::Response&) {
@@ -371,6 +467,13 @@ class GraphLocalizerNodelet : public nodelet::Nodelet {
   }
 
   std::string map_frame_, odom_frame_, base_frame_;
+  LocalizerConfig config_;
+  bim_map_server::StoreySet storeys_;  // empty unless ~storeys is set
+  std::string storey_;                 // id or name of the storey localized on (storey set only)
+  bool use_initial_pose_ = true;
+  bool gmcl_seen_ = false;  // GMCL's last gmcl/status, for the status text
+  uint8_t gmcl_state_ = 0;
+  float gmcl_match_score_ = 0.0f;
   double transform_tolerance_ = 0.1;
   bool wait_for_handoff_ = false, initial_pose_search_ = true;
   std::shared_ptr<FrozenMap> map_;
@@ -386,7 +489,7 @@ class GraphLocalizerNodelet : public nodelet::Nodelet {
   std::deque<sensor_msgs::LaserScan::ConstPtr> pending_scans_;
   ros::Time last_received_stamp_;
   double scan_tf_timeout_ = 0.5;
-  ros::Subscriber initial_pose_sub_, handoff_sub_, gmcl_status_sub_;
+  ros::Subscriber initial_pose_sub_, handoff_sub_, gmcl_status_sub_, storey_sub_;
   ros::Publisher status_pub_, pose_pub_, markers_pub_, frozen_pub_, map_pub_, path_pub_, timing_pub_;
   ros::ServiceServer global_srv_;
   ros::Time last_stamp_, last_tf_stamp_, last_status_stamp_, last_markers_stamp_;
