@@ -74,9 +74,9 @@ methods:
 
   full_system:
     kind: global
-    description: the whole pipeline (GMCL global localization handing over to the graph localizer); its launch arguments are assumed until the file exists
-    requires: ["{workspace}/launch/localization.launch", gmcl_handoff, graph_localizer]
+    description: the whole system (launch/localization.launch, one nodelet manager) - GMCL global localization handing over to the graph localizer; the estimate is the system's output, tf map -> odom from whichever localizer is active
+    requires: ["{workspace}/launch/localization.launch", bim_map_server, gmcl_handoff, graph_localizer]
     launch: "{workspace}/launch/localization.launch"
-    args: {map: "{map}", pbstream: "{pbstream}", use_sim_time: true}
-    estimate: {tf: [map, odom]}
+    args: {map: "{map}", pbstream: "{pbstream}", scan: /scan, use_sim_time: true, seed: "{seed}", output: log}
+    estimate: {tf: [map, odom], time_offset: 0.1}
     stochastic: true
