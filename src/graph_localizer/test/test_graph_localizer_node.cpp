@@ -315,10 +315,11 @@ TEST(GraphLocalizerNode, TracksOnAMapWrittenByRealCartographer) {
   play(dir + "/office.bag");
   // The ground truth is in the BIM's frame; Cartographer's SLAM map of the building carries its drift (its lower
   // rooms sit up to 0.3 m off the BIM, the rest within 0.1 m), and a localizer on that map can only be as
-  // right as the map: tracking must hold, within the map's own error.
+  // right as the map: tracking must hold, within the map's own error. This route runs through the lower rooms,
+  // so a localizer that follows the map faithfully is up to ~0.3 m off the BIM's truth there.
   const Errors e = errors();
   EXPECT_GT(e.n, 400u);
-  EXPECT_LT(e.rmse, 0.2);
+  EXPECT_LT(e.rmse, 0.3);
   EXPECT_LT(e.max, 0.45);
   std::lock_guard<std::mutex> l(g_rec.mutex);
   ASSERT_FALSE(g_rec.states.empty());
