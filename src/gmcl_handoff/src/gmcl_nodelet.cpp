@@ -162,8 +162,11 @@ class GmclNodelet : public nodelet::Nodelet {
         const TPose2D mount(tr.getOrigin().x(), tr.getOrigin().y(), std::atan2(x_axis.y(), x_axis.x()));
         it = mounts_.emplace(frame, std::make_pair(mount, flipped)).first;
       } catch (const tf2::TransformException& e) {
-        NODELET_WARN_THROTTLE(5.0, "gmcl: scan skipped: no transform from '%s' to its frame '%s': %s",
-                              ros_.base_frame_id.c_str(), frame.c_str(), e.what());
+        // Throttled per frame: a frame that is missing for good is named even right after another one was
+        // reported (e.g. the real laser's static transform arriving late at start-up).
+        if (throttle("no transform to frame '" + frame + "'"))
+          NODELET_WARN("gmcl: scan skipped: no transform from '%s' to its frame '%s': %s", ros_.base_frame_id.c_str(),
+                       frame.c_str(), e.what());
         return false;
       }
     }
