@@ -70,7 +70,7 @@ class RvizTest(unittest.TestCase):
     @classmethod
     def setUpClass(cls):
         rospy.init_node("system_rviz_test")
-        cls.work, cls.launch, cls.xvfb = None, None, None
+        cls.work, cls.launch, cls.xvfb, cls.xvfb_pipe = None, None, None, None
         try:
             cls.run_rviz()
         except BaseException:
@@ -91,6 +91,9 @@ class RvizTest(unittest.TestCase):
         if cls.xvfb is not None and cls.xvfb.poll() is None:
             cls.xvfb.terminate()
             cls.xvfb.wait(timeout=10)
+        if cls.xvfb_pipe is not None:
+            os.close(cls.xvfb_pipe)
+            cls.xvfb_pipe = None
 
     @classmethod
     def run_rviz(cls):
@@ -117,8 +120,16 @@ class RvizTest(unittest.TestCase):
                                      "-noreset"], pass_fds=(w,), stdin=subprocess.DEVNULL, stdout=cls.xvfb_log,
                                     stderr=subprocess.STDOUT, start_new_session=True)
         os.close(w)
-        number = os.read(r, 16).decode().strip()
-        os.close(r)
+        # Read up to the newline and keep the pipe open while Xvfb runs: closing it early makes Xvfb's write
+        # fail ("Cannot write display number to fd") and the server exit.
+        number = b""
+        while not number.endswith(b"\n"):
+            chunk = os.read(r, 16)
+            if not chunk:
+                break
+            number += chunk
+        number = number.decode().strip()
+        cls.xvfb_pipe = r
         if not number.isdigit() or cls.xvfb.poll() is not None:
             raise RuntimeError("Xvfb did not start (see %s)" % cls.xvfb_log.name)
         display = ":" + number
