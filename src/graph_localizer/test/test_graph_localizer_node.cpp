@@ -69,6 +69,15 @@ void writeTrajectory(const bim_map_server::OccupancyMap& map, const std::string&
     out << r.times[i] << "," << r.poses[i].x << "," << r.poses[i].y << "," << r.poses[i].yaw << "\n";
 }
 
+// The first pose of a trajectory CSV written by writeTrajectory (t,x,y,yaw).
+bool firstRoutePose(const std::string& csv, double* x, double* y, double* yaw) {
+  std::ifstream in(csv);
+  std::string header, first;
+  double t;
+  return std::getline(in, header) && std::getline(in, first) &&
+         std::sscanf(first.c_str(), "%lf,%lf,%lf,%lf", &t, x, y, yaw) == 4;
+}
+
 void run(const std::string& cmd) { ASSERT_EQ(std::system(cmd.c_str()), 0) << cmd; }
 
 bool loadLocalizer(const std::string& name, const std::map<std::string, std::string>& params,
@@ -171,14 +180,13 @@ class Fixture {
 TEST(GraphLocalizerNode, TracksABagFromAKnownStartWithinThreeCentimetres) {
   static Fixture fixture;
   g_rec.clear();
-  std::ifstream csv(g_dir + "/route.csv");
-  std::string header, first;
-  std::getline(csv, header);
-  std::getline(csv, first);
-  double t0, x0, y0, a0;
-  ASSERT_EQ(std::sscanf(first.c_str(), "%lf,%lf,%lf,%lf", &t0, &x0, &y0, &a0), 4);
-  ASSERT_TRUE(loadLocalizer("gl", {{"pbstream", g_dir + "/building.pbstream"}},
-                            {{"initial_pose_x", x0}, {"initial_pose_y", y0}, {"initial_pose_a", a0}}));
+  double x0, y0, a0;
+  ASSERT_TRUE(firstRoutePose(g_dir + "/route.csv", &x0, &y0, &a0));
+  auto loadAtStart = [&] {
+    return loadLocalizer("gl", {{"pbstream", g_dir + "/building.pbstream"}},
+                         {{"initial_pose_x", x0}, {"initial_pose_y", y0}, {"initial_pose_a", a0}});
+  };
+  ASSERT_TRUE(loadAtStart());
   play(g_dir + "/run.bag");
   const Errors e = errors();
   EXPECT_GT(e.n, 500u);
@@ -195,15 +203,13 @@ TEST(GraphLocalizerNode, TracksABagFromAKnownStartWithinThreeCentimetres) {
   unloadLocalizer("gl");
   g_rec.clear();
   rewindClock(1700000000.0 - 1.0);
-  ASSERT_TRUE(loadLocalizer("gl", {{"pbstream", g_dir + "/building.pbstream"}},
-                            {{"initial_pose_x", x0}, {"initial_pose_y", y0}, {"initial_pose_a", a0}}));
+  ASSERT_TRUE(loadAtStart());
   play(g_dir + "/run.bag", 1.0);
   const auto first_run = g_rec.estimates_in_order;
   unloadLocalizer("gl");
   g_rec.clear();
   rewindClock(1700000000.0 - 1.0);
-  ASSERT_TRUE(loadLocalizer("gl", {{"pbstream", g_dir + "/building.pbstream"}},
-                            {{"initial_pose_x", x0}, {"initial_pose_y", y0}, {"initial_pose_a", a0}}));
+  ASSERT_TRUE(loadAtStart());
   play(g_dir + "/run.bag", 1.0);
   const auto second_run = g_rec.estimates_in_order;
   // The last scans of the bag may or may not find odometry after them before playback ends; every other scan is
@@ -248,12 +254,8 @@ TEST(GraphLocalizerNode, InitialPoseRelocatesIt) {
   static Fixture fixture;
   g_rec.clear();
   // Started 1.5 m and 40 degrees off, outside its local search window: it does not find the robot there...
-  std::ifstream csv(g_dir + "/route.csv");
-  std::string header, first;
-  std::getline(csv, header);
-  std::getline(csv, first);
-  double t0, x0, y0, a0;
-  ASSERT_EQ(std::sscanf(first.c_str(), "%lf,%lf,%lf,%lf", &t0, &x0, &y0, &a0), 4);
+  double x0, y0, a0;
+  ASSERT_TRUE(firstRoutePose(g_dir + "/route.csv", &x0, &y0, &a0));
   ASSERT_TRUE(loadLocalizer("gl2", {{"pbstream", g_dir + "/building.pbstream"}},
                             {{"initial_pose_x", x0 + 1.5}, {"initial_pose_y", y0}, {"initial_pose_a", a0 + 0.7}}));
   ros::NodeHandle nh;
@@ -303,12 +305,8 @@ TEST(GraphLocalizerNode, TracksOnAMapWrittenByRealCartographer) {
   writeTrajectory(world, dir + "/office_route.csv", 35.0);
   run(std::string(SIMULATE_RUN) + " --world " + ogm + " --trajectory " + dir + "/office_route.csv --out " + dir +
       "/office.bag --seed 5 --quiet > /dev/null");
-  std::ifstream csv(dir + "/office_route.csv");
-  std::string header, first;
-  std::getline(csv, header);
-  std::getline(csv, first);
-  double t0, x0, y0, a0;
-  ASSERT_EQ(std::sscanf(first.c_str(), "%lf,%lf,%lf,%lf", &t0, &x0, &y0, &a0), 4);
+  double x0, y0, a0;
+  ASSERT_TRUE(firstRoutePose(dir + "/office_route.csv", &x0, &y0, &a0));
   g_rec.clear();
   ASSERT_TRUE(loadLocalizer("gl3", {{"pbstream", std::string(SHARED_DATA_DIR) + "/pbstream/ogm2pgbm_empty_office.pbstream"}},
                             {{"initial_pose_x", x0}, {"initial_pose_y", y0}, {"initial_pose_a", a0}}));
