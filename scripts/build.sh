@@ -5,6 +5,10 @@ set -euo pipefail
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 "$ROOT/scripts/setup.sh"
 cd "$ROOT"
+# One build at a time in this workspace (colcon shares install/ between packages).
+mkdir -p log
+exec 9>log/.build.lock
+flock 9
 export MAKEFLAGS="${MAKEFLAGS:--j$(nproc)}"
 printf '\033[1;34m[build]\033[0m colcon build\n'
 # --base-paths src: the top-level CMakeLists.txt is the catkin workspace file, not a package.
