@@ -236,3 +236,15 @@ def build_model_without_storeys(path):
         b.api.spatial.assign_container(b.f, products=[wall], relating_structure=b.building)
     b.f.write(str(path))
     return path
+
+
+def build_model_with_absurd_storey(path, elevation):
+    """A one-room ground floor plus an empty storey at `elevation` m: a units or typing error in the
+    model (3000 entered for 3.0 m) that would make an empty map far above or below the building."""
+    b = _Builder()
+    ground = b.storey("Ground Floor", 0.0)
+    for key, rect in WALLS.items():
+        b.box("IfcWall", key, ground, rect, 0.0, 3.0)
+    b.storey("Typo Floor", elevation)
+    b.f.write(str(path))
+    return path

@@ -7,7 +7,7 @@ from pathlib import Path
 import pytest
 
 from ifc2ogm_outputs import PACKAGE_PYTHON, run_ifc2ogm
-from synthetic_ifc import build_model_without_storeys, build_model_without_walls
+from synthetic_ifc import build_model_with_absurd_storey, build_model_without_storeys, build_model_without_walls
 
 LAUNCHER = PACKAGE_PYTHON.parent / "scripts" / "ifc2ogm.in"
 
@@ -84,6 +84,56 @@ def test_failed_run_does_not_create_the_output_folder(kind, tmp_path, synthetic_
     out = tmp_path / "new" / "maps"
     _assert_clean_error(run_ifc2ogm(path, "--out", out), path, words)
     assert not (tmp_path / "new").exists()
+
+
+@pytest.mark.parametrize("elevation", [3000.0, -2500.0, 1e9])
+def test_storey_with_absurd_elevation_is_rejected_naming_it(elevation, tmp_path):
+    # Found after triangulation (it takes the model's geometry): --quiet keeps the progress lines out.
+    path = build_model_with_absurd_storey(tmp_path / "typo.ifc", elevation)
+    out = tmp_path / "maps"
+    run = run_ifc2ogm(path, "--out", out, "--quiet")
+    _assert_clean_error(run, path, f"storey 'Typo Floor' (id Typo_Floor): elevation {elevation:.2f} m is")
+    line = run.stderr.strip()
+    assert "outside the model's geometry (z 0.00 .. 3.00 m)" in line and "--storey" in line, line
+    assert not out.exists()
+
+
+def test_storey_with_absurd_elevation_can_be_left_out(tmp_path):
+    path = build_model_with_absurd_storey(tmp_path / "typo.ifc", 3000.0)
+    out = tmp_path / "maps"
+    run = run_ifc2ogm(path, "--out", out, "--storey", "Ground Floor")
+    assert run.code == 0, run.stderr
+    index = (out / "typo.storeys.yaml").read_text()
+    assert "Ground_Floor" in index and "Typo" not in index
+
+
+def _non_utf8(folder, name):
+    """A path whose last component holds the byte 0xE9 (Latin-1 e-acute): not valid UTF-8."""
+    return Path(os.fsdecode(os.fsencode(str(folder)) + b"/" + name))
+
+
+def test_ifc_path_that_is_not_utf8_is_rejected_naming_it(tmp_path, synthetic_ifc):
+    path = _non_utf8(tmp_path, b"caf\xe9.ifc")
+    path.write_bytes(Path(synthetic_ifc).read_bytes())
+    out = tmp_path / "maps"
+    run = run_ifc2ogm(path, "--out", out)
+    assert run.code == 2, run.stderr
+    lines = run.stderr.strip().splitlines()
+    assert len(lines) == 1, run.stderr
+    # The name is shown with the byte escaped, so the line itself is printable UTF-8.
+    assert "caf\\xe9.ifc: the path is not valid UTF-8" in lines[0], lines[0]
+    lines[0].encode("utf-8")
+    assert not out.exists()
+
+
+def test_output_folder_that_is_not_utf8_works(tmp_path, synthetic_ifc):
+    out = _non_utf8(tmp_path, b"kart\xe9n")
+    run = run_ifc2ogm(synthetic_ifc, "--out", out, "--storey", "Ground Floor")
+    assert run.code == 0, run.stderr
+    names = sorted(p.name for p in out.iterdir())
+    assert names == sorted(
+        ["synthetic.storeys.yaml"] + [f"synthetic_Ground_Floor.{k}" for k in ("pgm", "yaml", "png", "json")]
+    ), names
 
 
 @pytest.mark.parametrize(

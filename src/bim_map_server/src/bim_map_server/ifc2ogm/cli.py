@@ -142,6 +142,9 @@ def report(result, stream):
 
 
 def main(argv=None) -> int:
+    # A path that is not UTF-8 (an --out folder named in Latin-1) is printed back as the bytes it was given.
+    if hasattr(sys.stdout, "reconfigure"):
+        sys.stdout.reconfigure(errors="surrogateescape")
     args = build_parser().parse_args(argv)
     try:
         from bim_map_server.ifc2ogm.pipeline import convert

@@ -1,4 +1,5 @@
 """Load and validate an IFC file, read its storeys and extract world-space triangle meshes once."""
+import math
 import os
 import re
 from dataclasses import dataclass
@@ -66,6 +67,10 @@ class ElementMesh:
 
 def _check_file(path):
     """Rejects what IfcOpenShell would misread or crash on, with a message saying what it is."""
+    try:
+        os.fsencode(path).decode("utf-8")
+    except UnicodeDecodeError:
+        raise InputError(path, "the path is not valid UTF-8 (IfcOpenShell opens UTF-8 paths only): rename it") from None
     if not os.path.exists(path):
         raise InputError(path, "file not found")
     if os.path.isdir(path):
@@ -134,6 +139,8 @@ def read_storeys(ifc, path):
                 elevation = None
         if elevation is None:
             elevation = float(entity.Elevation) * scale if entity.Elevation is not None else 0.0
+        if not math.isfinite(elevation):
+            raise InputError(path, f"storey '{entity.Name or ''}' (#{entity.id()}) has elevation {elevation}")
         found.append((elevation, order, entity))
     if not found:
         raise InputError(path, "model has no IfcBuildingStorey: nothing to make maps of")

@@ -23,6 +23,10 @@ from bim_map_server.ifc2ogm.writer import (
 )
 
 MAX_CELLS = 250_000_000  # beyond this a layer needs gigabytes: a unit or stray-element problem
+# A storey this far above or below every element of its model is a units or typing error (3000 for 3.0 m,
+# an absolute height above sea level with relative geometry): its map would be empty. Within it, storeys
+# above the geometry are normal (a roof level at the top of the walls) and only warned about when empty.
+ABSURD_ELEVATION_M = 100.0
 SPATIAL_CONTAINERS = ("IfcBuilding", "IfcBuildingStorey")
 
 
@@ -131,6 +135,7 @@ class BuildingElements:
     long_names: Dict[int, str]
     floors: List[incline.FloorSurface]
     center_xy: np.ndarray
+    z_range: tuple  # lowest and highest z of all meshes, m
 
 
 def convert(config: ConverterConfig, progress: Progress = None) -> ConversionResult:
@@ -138,6 +143,7 @@ def convert(config: ConverterConfig, progress: Progress = None) -> ConversionRes
     progress = progress or Progress(quiet=True)
     source = _open(config, progress)
     elements = _triangulate(source, config, progress)
+    _check_elevations(source, elements)
     # Every storey is cut, also when only some are written, so that all maps share one frame.
     sections = [_cut_storey(storey, elements, source, config) for storey in source.storeys]
     frame = _shared_frame(sections, config, source.path)
@@ -205,7 +211,22 @@ def _triangulate(source, config, progress):
         long_names={m.entity_id: getattr(entity[m.entity_id], "LongName", None) for m in semantic},
         floors=[f for f in floors if f is not None],
         center_xy=(all_xy.min(axis=0) + all_xy.max(axis=0)) / 2,
+        z_range=(min(m.zmin for m in meshes), max(m.zmax for m in meshes)),
     )
+
+
+def _check_elevations(source, elements):
+    """Rejects a selected storey far outside the model's geometry, naming it and the way around it."""
+    zmin, zmax = elements.z_range
+    for storey in source.selected:
+        distance = max(zmin - storey.elevation, storey.elevation - zmax)
+        if distance > ABSURD_ELEVATION_M:
+            raise InputError(
+                source.path,
+                f"storey '{storey.name or ''}' (id {storey.id}): elevation {storey.elevation:.2f} m is "
+                f"{distance:.2f} m outside the model's geometry (z {zmin:.2f} .. {zmax:.2f} m): a wrong "
+                "Elevation or placement (units?); convert the other storeys with --storey",
+            )
 
 
 def _cut_storey(storey, elements, source, config):
