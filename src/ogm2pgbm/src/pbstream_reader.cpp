@@ -40,18 +40,27 @@ std::string idString(int trajectory_id, int index) {
 // Reads the records of one file in sequence, owning the framing and the inflation.
 class RecordReader {
  public:
+  // Reads the file at `path`.
   RecordReader(const std::string& path, const PbstreamReaderOptions& options) : path_(path), options_(options) {
     std::error_code ec;
     if (!fs::is_regular_file(path, ec)) failFile("file not found (expected a Cartographer .pbstream)");
-    in_.open(path, std::ios::binary);
-    if (!in_) failFile("cannot open the file");
+    file_.open(path, std::ios::binary);
+    if (!file_) failFile("cannot open the file");
     file_size_ = fs::file_size(path, ec);
     if (ec) failFile("cannot stat the file: " + ec.message());
-    if (file_size_ < 8) failFile("file is " + std::to_string(file_size_) + " bytes, too short for the 8-byte magic");
-    const uint64_t magic = readU64();
-    if (magic != kPbstreamMagic)
-      failFile("wrong magic number (not a Cartographer .pbstream; expected bytes db 01 f5 5b 7b 1f 1d 7b)");
-    offset_ = 8;
+    in_ = &file_;
+    readMagic();
+  }
+
+  // Reads `in` from its current position to its end (it must be seekable); `name` stands for the path.
+  RecordReader(std::istream& in, const std::string& name, const PbstreamReaderOptions& options)
+      : path_(name), options_(options), in_(&in) {
+    const std::istream::pos_type start = in.tellg();
+    if (start == std::istream::pos_type(-1) || !in.seekg(0, std::ios::end)) failFile("the stream is not seekable");
+    const std::istream::pos_type end = in.tellg();
+    if (end == std::istream::pos_type(-1) || end < start || !in.seekg(start)) failFile("the stream is not seekable");
+    file_size_ = static_cast<uint64_t>(end - start);
+    readMagic();
   }
 
   uint64_t fileSize() const { return file_size_; }
@@ -76,8 +85,8 @@ class RecordReader {
       fail("size field says " + std::to_string(size) + " bytes, more than the record limit of " +
            std::to_string(options_.max_inflated_record_bytes) + " bytes (max_inflated_record_bytes)");
     std::string compressed(static_cast<size_t>(size), '\0');
-    if (size > 0) in_.read(&compressed[0], static_cast<std::streamsize>(size));
-    if (!in_) fail("read error");
+    if (size > 0) in_->read(&compressed[0], static_cast<std::streamsize>(size));
+    if (!*in_) fail("read error");
     offset_ += size;
     inflate(compressed, payload);
     return true;
@@ -93,10 +102,18 @@ class RecordReader {
   }
 
  private:
+  void readMagic() {
+    if (file_size_ < 8) failFile("file is " + std::to_string(file_size_) + " bytes, too short for the 8-byte magic");
+    const uint64_t magic = readU64();
+    if (magic != kPbstreamMagic)
+      failFile("wrong magic number (not a Cartographer .pbstream; expected bytes db 01 f5 5b 7b 1f 1d 7b)");
+    offset_ = 8;
+  }
+
   uint64_t readU64() {
     unsigned char b[8];
-    in_.read(reinterpret_cast<char*>(b), 8);
-    if (!in_) fail("read error");
+    in_->read(reinterpret_cast<char*>(b), 8);
+    if (!*in_) fail("read error");
     uint64_t v = 0;
     for (int i = 7; i >= 0; --i) v = (v << 8) | b[i];  // little-endian
     return v;
@@ -146,7 +163,8 @@ class RecordReader {
 
   const std::string path_;
   const PbstreamReaderOptions options_;
-  std::ifstream in_;
+  std::ifstream file_;        // when reading a path
+  std::istream* in_ = nullptr;  // file_ or the caller's stream
   uint64_t file_size_ = 0;
   uint64_t offset_ = 0;
   uint64_t record_offset_ = 0;
@@ -206,11 +224,12 @@ std::string sensorTypeName(pb::SensorId::SensorType type) {
 
 }  // namespace
 
-PoseGraphMap readPbstream(const std::string& path, const PbstreamReaderOptions& options, PbstreamReadInfo* info_out) {
+namespace {
+
+PoseGraphMap readRecords(RecordReader& reader, const std::string& path, PbstreamReadInfo* info_out) {
   PbstreamReadInfo info;
   info.path = path;
   PoseGraphMap map;
-  RecordReader reader(path, options);
   info.file_size = reader.fileSize();
 
   std::string payload;
@@ -367,6 +386,19 @@ PoseGraphMap readPbstream(const std::string& path, const PbstreamReaderOptions& 
 
   if (info_out) *info_out = std::move(info);
   return map;
+}
+
+}  // namespace
+
+PoseGraphMap readPbstream(const std::string& path, const PbstreamReaderOptions& options, PbstreamReadInfo* info) {
+  RecordReader reader(path, options);
+  return readRecords(reader, path, info);
+}
+
+PoseGraphMap readPbstream(std::istream& in, const std::string& name, const PbstreamReaderOptions& options,
+                          PbstreamReadInfo* info) {
+  RecordReader reader(in, name, options);
+  return readRecords(reader, name, info);
 }
 
 }  // namespace ogm2pgbm

@@ -8,6 +8,7 @@
 #include <iostream>
 #include <limits>
 #include <numeric>
+#include <sstream>
 
 #include "ogm2pgbm/pbstream_reader.h"
 #include "ogm2pgbm/pbstream_validator.h"
@@ -279,6 +280,27 @@ TEST(PbstreamRoundTrip, ReadsBackWhatItWrote) {
   ASSERT_EQ(info.trajectory_sensors.size(), 1u);
   EXPECT_EQ(info.trajectory_sensors[0], "RANGE scan");
   EXPECT_TRUE(validate(back, &info).ok()) << validate(back, &info).toString();
+}
+
+TEST(PbstreamReader, ReadsBytesInMemoryLikeTheFile) {
+  const PoseGraphMap map = smallMap();
+  const std::string path = scratchDir() + "/in_memory.pbstream";
+  writePbstream(map, path);
+  // Read from a position other than 0: the stream is read from where it stands to its end.
+  std::istringstream in("prefix" + readFile(path));
+  in.seekg(6);
+  PbstreamReadInfo info;
+  const PoseGraphMap back = readPbstream(in, "bytes in memory", {}, &info);
+  expectMapsEqual(map, back);
+  EXPECT_EQ(info.path, "bytes in memory");
+  EXPECT_EQ(info.file_size, fs::file_size(path));
+  std::istringstream cut(readFile(path).substr(0, 100));
+  try {
+    readPbstream(cut, "bytes in memory");
+    FAIL() << "accepted a truncated stream";
+  } catch (const PbstreamError& e) {
+    EXPECT_NE(std::string(e.what()).find("pbstream 'bytes in memory': record"), std::string::npos) << e.what();
+  }
 }
 
 TEST(PbstreamRoundTrip, RewritesACartographerFileLosslessly) {

@@ -3,6 +3,7 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <istream>
 #include <string>
 #include <vector>
 
@@ -53,6 +54,11 @@ struct PbstreamReadInfo {
 // (header, pose graph, builder options must come first, once each), an unsupported format version, a
 // 3D submap, malformed cells or point clouds, and trailing bytes after the last record.
 PoseGraphMap readPbstream(const std::string& path, const PbstreamReaderOptions& options = {},
+                          PbstreamReadInfo* info = nullptr);
+
+// The same for a pbstream held in a seekable stream (e.g. a std::istringstream of bytes in memory), read
+// from its current position to its end; `name` takes the place of the path in messages and info->path.
+PoseGraphMap readPbstream(std::istream& in, const std::string& name, const PbstreamReaderOptions& options = {},
                           PbstreamReadInfo* info = nullptr);
 
 }  // namespace ogm2pgbm
