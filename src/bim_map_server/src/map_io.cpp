@@ -2,6 +2,7 @@
 
 #include <yaml-cpp/yaml.h>
 
+#include <cctype>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -31,6 +32,40 @@ double requireNumber(const YAML::Node& root, const char* key, const std::string&
   }
   if (!std::isfinite(v)) fail(file, std::string("'") + key + "' is not finite");
   return v;
+}
+
+// The size a binary PGM/PPM header (P5/P6, map_server's usual format) declares, checked against the file
+// before the image is decoded: a truncated file, or a header declaring far more pixels than the file holds
+// (OpenCV would allocate for it, or throw past its pixel limit), gets a message saying so. Other formats are
+// left to the decoder.
+void checkNetpbmSize(const std::string& yaml_path, const std::string& image_path) {
+  std::ifstream in(image_path, std::ios::binary);
+  char magic[2] = {0, 0};
+  if (!in.read(magic, 2) || magic[0] != 'P' || (magic[1] != '5' && magic[1] != '6')) return;
+  uint64_t fields[3] = {0, 0, 0};  // width, height, maxval
+  for (uint64_t& field : fields) {
+    int c = in.get();
+    while (c == '#' || std::isspace(c)) {
+      if (c == '#') while (c != '\n' && c != EOF) c = in.get();
+      c = in.get();
+    }
+    if (!std::isdigit(c)) return;  // malformed: the decoder reports it
+    for (int digits = 0; std::isdigit(c) && digits < 12; ++digits, c = in.get()) field = field * 10 + (c - '0');
+  }
+  const uint64_t header = static_cast<uint64_t>(in.tellg());  // one whitespace byte after maxval consumed
+  const uint64_t file_size = fs::file_size(image_path);
+  // In double: 12-digit fields would overflow a product of integers.
+  const double expected = static_cast<double>(fields[0]) * static_cast<double>(fields[1]) *
+                          (magic[1] == '6' ? 3 : 1) * (fields[2] > 255 ? 2 : 1);
+  const uint64_t held = file_size > header ? file_size - header : 0;
+  if (fields[0] == 0 || fields[1] == 0 || expected > static_cast<double>(held)) {
+    std::ostringstream problem;
+    problem.precision(0);
+    problem << std::fixed << "image '" << image_path << "' is truncated or inconsistent: its header declares "
+            << fields[0] << " x " << fields[1] << " pixels (" << expected << " bytes) but the file holds " << held
+            << " bytes of pixel data";
+    fail(yaml_path, problem.str());
+  }
 }
 
 }  // namespace
@@ -120,7 +155,13 @@ OccupancyMap loadMapImage(const MapYaml& yaml) {
   std::error_code ec;
   if (!fs::is_regular_file(yaml.image_path, ec))
     fail(yaml.yaml_path, "image '" + yaml.image_path + "' not found");
-  const cv::Mat img = cv::imread(yaml.image_path, cv::IMREAD_UNCHANGED);
+  checkNetpbmSize(yaml.yaml_path, yaml.image_path);
+  cv::Mat img;
+  try {
+    img = cv::imread(yaml.image_path, cv::IMREAD_UNCHANGED);
+  } catch (const cv::Exception& e) {  // e.g. a PNG header declaring more pixels than OpenCV's limit
+    fail(yaml.yaml_path, "image '" + yaml.image_path + "' cannot be decoded: " + e.err);
+  }
   if (img.empty())
     fail(yaml.yaml_path, "image '" + yaml.image_path + "' cannot be decoded (expected an 8-bit pgm/png/bmp)");
   if (img.depth() != CV_8U)

@@ -68,6 +68,8 @@ StoreySet loadStoreySet(const std::string& index_path) {
       s.name = n["name"] ? n["name"].as<std::string>() : fs::path(s.map_yaml).stem().string();
       s.id = n["id"] ? n["id"].as<std::string>() : s.name;
       s.elevation = n["elevation"] ? n["elevation"].as<double>() : 0.0;
+      // A NaN would also break the sort by elevation below.
+      if (!std::isfinite(s.elevation)) fail(index_path, "storey '" + s.id + "' has a non-finite elevation");
       if (n["semantics"]) s.semantics_json = resolve(index_path, n["semantics"].as<std::string>());
       set.storeys.push_back(s);
     }

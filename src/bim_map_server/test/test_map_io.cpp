@@ -1,4 +1,5 @@
 #include <gtest/gtest.h>
+#include <sys/resource.h>
 
 #include <cstdio>
 #include <filesystem>
@@ -247,4 +248,158 @@ TEST(MapIo, RejectsSixteenBitImages) {
   } catch (const MapLoadError& e) {
     EXPECT_NE(std::string(e.what()).find("16-bit"), std::string::npos) << e.what();
   }
+}
+
+// --- Bad input (issue 8): every case a MapLoadError naming the yaml and the problem, nothing else. ---
+
+namespace {
+
+// The message of the MapLoadError that loading `yaml` throws ("" when it loads).
+std::string loadError(const std::string& yaml) {
+  try {
+    loadMap(yaml);
+  } catch (const MapLoadError& e) {
+    return e.what();
+  }
+  return "";
+}
+
+// PNG's chunk CRC (ISO 3309), so a crafted chunk passes libpng's check and reaches the size check.
+uint32_t pngCrc(const std::string& bytes) {
+  uint32_t c = 0xffffffffu;
+  for (unsigned char b : bytes) {
+    c ^= b;
+    for (int k = 0; k < 8; ++k) c = (c >> 1) ^ (0xedb88320u & (0u - (c & 1u)));
+  }
+  return c ^ 0xffffffffu;
+}
+
+long peakRssKiB() {
+  rusage u{};
+  getrusage(RUSAGE_SELF, &u);
+  return u.ru_maxrss;
+}
+
+}  // namespace
+
+TEST(MapIoBadInput, RejectsEachMissingRequiredKey) {
+  TempDir dir;
+  writeTestImage(dir.file("m.pgm"));
+  const std::vector<std::pair<std::string, std::string>> keys = {
+      {"image", "m.pgm"}, {"resolution", "0.1"}, {"origin", "[0, 0, 0]"},
+      {"negate", "0"},    {"occupied_thresh", "0.65"}, {"free_thresh", "0.196"}};
+  for (const auto& missing : keys) {
+    std::string text;
+    for (const auto& [key, value] : keys)
+      if (key != missing.first) text += key + ": " + value + "\n";
+    write(dir.file("bad.yaml"), text);
+    const std::string what = loadError(dir.file("bad.yaml"));
+    EXPECT_NE(what.find("bad.yaml"), std::string::npos) << missing.first << ": " << what;
+    EXPECT_NE(what.find("missing key '" + missing.first + "'"), std::string::npos) << what;
+  }
+  write(dir.file("bad.yaml"), "");
+  EXPECT_NE(loadError(dir.file("bad.yaml")).find("expected a YAML mapping"), std::string::npos);
+}
+
+TEST(MapIoBadInput, RejectsAnImageThatIsAFolder) {
+  TempDir dir;
+  fs::create_directory(dir.file("m.pgm"));
+  write(dir.file("m.yaml"), yamlFor("m.pgm"));
+  EXPECT_NE(loadError(dir.file("m.yaml")).find("m.pgm' not found"), std::string::npos);
+}
+
+TEST(MapIoBadInput, RejectsFloatImagesNamingTheDepth) {
+  TempDir dir;
+  ASSERT_TRUE(cv::imwrite(dir.file("m.tiff"), cv::Mat(2, 2, CV_32FC1, cv::Scalar(0.5))));
+  write(dir.file("m.yaml"), yamlFor("m.tiff"));
+  const std::string what = loadError(dir.file("m.yaml"));
+  EXPECT_NE(what.find("m.yaml"), std::string::npos) << what;
+  EXPECT_NE(what.find("32-bit samples; map_server maps are 8-bit"), std::string::npos) << what;
+}
+
+TEST(MapIoBadInput, ReadsTheImageFormatFromItsContentNotItsName) {
+  // A PNG saved as .pgm is still an 8-bit grey image: map_server (SDL_image) loads it, so do we.
+  TempDir dir;
+  writeTestImage(dir.file("real.png"));
+  fs::rename(dir.file("real.png"), dir.file("m.pgm"));
+  write(dir.file("m.yaml"), yamlFor("m.pgm"));
+  EXPECT_EQ(loadMap(dir.file("m.yaml")).width, 3);
+  // 16-bit PGM (maxval 65535): the depth is named, as for 16-bit PNGs.
+  std::ofstream(dir.file("deep.pgm"), std::ios::binary) << "P5\n3 2\n65535\n" << std::string(12, '\x80');
+  write(dir.file("deep.yaml"), yamlFor("deep.pgm"));
+  EXPECT_NE(loadError(dir.file("deep.yaml")).find("16-bit"), std::string::npos);
+}
+
+TEST(MapIoBadInput, RejectsAPgmWhoseHeaderDeclaresMoreThanItHolds) {
+  TempDir dir;
+  // Truncated: 60 x 40 declared, half the pixels present.
+  std::ofstream(dir.file("cut.pgm"), std::ios::binary) << "P5\n# a comment\n60 40\n255\n" << std::string(1200, '\xfe');
+  write(dir.file("cut.yaml"), yamlFor("cut.pgm"));
+  std::string what = loadError(dir.file("cut.yaml"));
+  EXPECT_NE(what.find("cut.yaml"), std::string::npos) << what;
+  EXPECT_NE(what.find("is truncated or inconsistent: its header declares 60 x 40 pixels (2400 bytes) but the file "
+                      "holds 1200 bytes"), std::string::npos) << what;
+  // Absurd: 100000 x 100000 declared in a 100-byte file. OpenCV threw past its pixel limit (not a MapLoadError:
+  // it took the map server's manager down); nothing of that size may be allocated.
+  std::ofstream(dir.file("huge.pgm"), std::ios::binary) << "P5\n100000 100000\n255\n" << std::string(100, '\0');
+  write(dir.file("huge.yaml"), yamlFor("huge.pgm"));
+  const long before = peakRssKiB();
+  what = loadError(dir.file("huge.yaml"));
+  EXPECT_NE(what.find("declares 100000 x 100000 pixels (10000000000 bytes) but the file holds 100 bytes"),
+            std::string::npos) << what;
+  EXPECT_LT(peakRssKiB() - before, 64 * 1024) << "KiB of peak RSS more";
+  // Colour (P6) counts three bytes a pixel.
+  std::ofstream(dir.file("rgb.ppm"), std::ios::binary) << "P6\n2 2\n255\n" << std::string(6, '\xfe');
+  write(dir.file("rgb.yaml"), yamlFor("rgb.ppm"));
+  EXPECT_NE(loadError(dir.file("rgb.yaml")).find("(12 bytes) but the file holds 6"), std::string::npos);
+  std::ofstream(dir.file("zero.pgm"), std::ios::binary) << "P5\n0 5\n255\n";
+  write(dir.file("zero.yaml"), yamlFor("zero.pgm"));
+  EXPECT_NE(loadError(dir.file("zero.yaml")).find("declares 0 x 5 pixels"), std::string::npos);
+}
+
+TEST(MapIoBadInput, RejectsAPngDeclaringMorePixelsThanOpenCvAllows) {
+  // An IHDR of 100000 x 100000 with no image data: cv::imread threw cv::Exception (an abort in the nodelet).
+  TempDir dir;
+  std::string png = "\x89PNG\r\n\x1a\n";
+  auto be32 = [](uint32_t v) {
+    return std::string{static_cast<char>(v >> 24), static_cast<char>(v >> 16), static_cast<char>(v >> 8),
+                       static_cast<char>(v)};
+  };
+  const std::string ihdr = "IHDR" + be32(100000) + be32(100000) + std::string("\x08\x00\x00\x00\x00", 5);
+  png += be32(13) + ihdr + be32(pngCrc(ihdr));
+  // An empty IDAT: libpng reads the header up to the first IDAT, then OpenCV checks the size.
+  png += be32(0) + "IDAT" + be32(pngCrc("IDAT")) + be32(0) + "IEND" + be32(pngCrc("IEND"));
+  std::ofstream(dir.file("huge.png"), std::ios::binary) << png;
+  write(dir.file("m.yaml"), yamlFor("huge.png"));
+  const std::string what = loadError(dir.file("m.yaml"));
+  EXPECT_NE(what.find("m.yaml"), std::string::npos) << what;
+  EXPECT_NE(what.find("huge.png' cannot be decoded: "), std::string::npos) << what;
+}
+
+TEST(MapIoBadInput, LoadsFromPathsThatAreNotUtf8) {
+  // POSIX paths are bytes: a folder and an image named in Latin-1 (0xE9, e acute) load as any other, and a
+  // missing one is named byte for byte.
+  TempDir dir;
+  const std::string folder = dir.file("caf\xe9");
+  fs::create_directory(folder);
+  writeTestImage(folder + "/carte\xe9.pgm");
+  write(folder + "/carte\xe9.yaml", yamlFor("carte\xe9.pgm"));
+  const OccupancyMap map = loadMap(folder + "/carte\xe9.yaml");
+  EXPECT_EQ(map.width, 3);
+  EXPECT_EQ(map.at(1, 1), kOccupied);
+  write(folder + "/other.yaml", yamlFor("absent\xe9.pgm"));
+  const std::string what = loadError(folder + "/other.yaml");
+  EXPECT_NE(what.find("caf\xe9/other.yaml"), std::string::npos) << what;
+  EXPECT_NE(what.find("absent\xe9.pgm' not found"), std::string::npos) << what;
+  // Saving there works too, through the temporary files.
+  saveMap(map, folder + "/copie\xe9");
+  EXPECT_EQ(loadMap(folder + "/copie\xe9.yaml").data, map.data);
+}
+
+TEST(MapIoBadInput, AFailedSaveLeavesNoFileBehind) {
+  TempDir dir;
+  const OccupancyMap map(4, 3, 0.05, 0.0, 0.0, kFree);
+  EXPECT_THROW(saveMap(map, dir.file("no/such/folder/m")), MapLoadError);
+  EXPECT_THROW(saveMap(OccupancyMap(), dir.file("empty")), MapLoadError);
+  EXPECT_EQ(dir.entries(), 0u);
 }

@@ -32,6 +32,25 @@ cv::Mat storeyImage(int marker) {
   return img;
 }
 
+// A PNG whose header declares 100000 x 100000 grey pixels, with an empty IDAT.
+std::string hugePng() {
+  auto crc = [](const std::string& bytes) {
+    uint32_t c = 0xffffffffu;
+    for (unsigned char b : bytes) {
+      c ^= b;
+      for (int k = 0; k < 8; ++k) c = (c >> 1) ^ (0xedb88320u & (0u - (c & 1u)));
+    }
+    return c ^ 0xffffffffu;
+  };
+  auto be32 = [](uint32_t v) {
+    return std::string{static_cast<char>(v >> 24), static_cast<char>(v >> 16), static_cast<char>(v >> 8),
+                       static_cast<char>(v)};
+  };
+  auto chunk = [&](const std::string& body) { return be32(body.size() - 4) + body + be32(crc(body)); };
+  return "\x89PNG\r\n\x1a\n" + chunk("IHDR" + be32(100000) + be32(100000) + std::string("\x08\0\0\0\0", 5)) +
+         chunk("IDAT") + chunk("IEND");
+}
+
 void writeFixture() {
   char tmpl[] = "/tmp/bim_map_server_test_XXXXXX";
   g_dir = mkdtemp(tmpl);
@@ -49,6 +68,16 @@ void writeFixture() {
       << "  - {name: Ground, id: L0, elevation: 0.0, map: house_L0.yaml}\n"
       << "  - {name: Upper, id: L1, elevation: 3.0, map: house_L1.yaml, semantics: house_L1.json}\n";
   std::ofstream(g_dir + "/broken.yaml") << "image: [this is not\n";
+  // Images the decoder cannot take: a PGM cut short, a PNG header declaring 100000 x 100000 pixels (OpenCV threw
+  // from imread, which took the manager down), and a storey set whose second storey is the cut PGM.
+  const std::string yaml_tail = "\nresolution: 0.05\norigin: [0, 0, 0]\nnegate: 0\noccupied_thresh: 0.65\nfree_thresh: 0.196\n";
+  std::ofstream(g_dir + "/cut.pgm", std::ios::binary) << "P5\n60 40\n255\n" << std::string(1200, '\xfe');
+  std::ofstream(g_dir + "/cut.yaml") << "image: cut.pgm" << yaml_tail;
+  std::ofstream(g_dir + "/huge.png", std::ios::binary) << hugePng();
+  std::ofstream(g_dir + "/huge.yaml") << "image: huge.png" << yaml_tail;
+  std::ofstream(g_dir + "/mixed.storeys.yaml")
+      << "model: mixed\nstoreys:\n  - {name: Ground, id: L0, elevation: 0.0, map: house_L0.yaml}\n"
+      << "  - {name: Cut, id: C, elevation: 3.0, map: cut.yaml}\n";
 }
 
 bool loadNodelet(const std::string& name, const std::map<std::string, std::string>& params) {
@@ -156,6 +185,38 @@ TEST(MapServerNodelet, MalformedYamlLeavesTheManagerAlive) {
   ASSERT_TRUE(loadNodelet("missing", {{"map", g_dir + "/nothere.yaml"}}));
   ASSERT_TRUE(list.call(l));
   EXPECT_EQ(l.response.nodelets.size(), 3u);
+}
+
+TEST(MapServerNodelet, ImagesThatCannotBeDecodedLeaveTheManagerAlive) {
+  ros::NodeHandle nh;
+  ros::ServiceClient list = nh.serviceClient<nodelet::NodeletList>("/manager/list");
+  nodelet::NodeletList before;
+  ASSERT_TRUE(list.call(before));
+  for (const char* name : {"cut", "huge"}) {
+    ASSERT_TRUE(loadNodelet(name, {{"map", g_dir + "/" + name + ".yaml"}}));
+    ros::ServiceClient map = nh.serviceClient<nav_msgs::GetMap>(std::string("/") + name + "/static_map");
+    ASSERT_TRUE(map.waitForExistence(ros::Duration(10.0)));
+    nav_msgs::GetMap srv;
+    EXPECT_FALSE(map.call(srv)) << name << " served a map";
+  }
+  nodelet::NodeletList after;
+  ASSERT_TRUE(list.call(after));
+  EXPECT_EQ(after.response.nodelets.size(), before.response.nodelets.size() + 2);
+
+  // Switching to a storey whose image is cut short fails, naming the file; the last good storey stays served.
+  ASSERT_TRUE(loadNodelet("mixed", {{"storeys", g_dir + "/mixed.storeys.yaml"}}));
+  ASSERT_TRUE(waitFor<nav_msgs::OccupancyGrid>("/mixed/map"));
+  ros::ServiceClient client = nh.serviceClient<bim_map_server::SwitchStorey>("/mixed/switch_storey");
+  ASSERT_TRUE(client.waitForExistence(ros::Duration(10.0)));
+  bim_map_server::SwitchStorey srv;
+  srv.request.storey = "Cut";
+  ASSERT_TRUE(client.call(srv));
+  EXPECT_FALSE(srv.response.success);
+  EXPECT_NE(srv.response.message.find("cut.pgm' is truncated or inconsistent"), std::string::npos) << srv.response.message;
+  EXPECT_EQ(srv.response.storey, "L0");
+  auto grid = waitFor<nav_msgs::OccupancyGrid>("/mixed/map");
+  ASSERT_TRUE(grid);
+  expectEqualsImage(*grid, cv::imread(g_dir + "/house_L0.pgm", cv::IMREAD_UNCHANGED));
 }
 
 int main(int argc, char** argv) {

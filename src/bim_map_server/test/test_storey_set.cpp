@@ -53,6 +53,33 @@ TEST(StoreySet, RejectsAnIndexWithoutStoreys) {
   EXPECT_THROW(loadStoreySet(d.file("missing.yaml")), MapLoadError);
 }
 
+TEST(StoreySet, RejectsANonFiniteElevationNamingTheStorey) {
+  Dir d;
+  for (const char* value : {".nan", ".inf", "-.inf"}) {
+    write(d.file("x.storeys.yaml"), std::string("model: x\nstoreys:\n  - {name: Ground, id: G, elevation: 0.0, map: g.yaml}\n"
+                                                "  - {name: Sky, id: Sky, elevation: ") + value + ", map: s.yaml}\n");
+    try {
+      loadStoreySet(d.file("x.storeys.yaml"));
+      FAIL() << value;
+    } catch (const MapLoadError& e) {
+      const std::string what = e.what();
+      EXPECT_NE(what.find("x.storeys.yaml"), std::string::npos) << what;
+      EXPECT_NE(what.find("storey 'Sky' has a non-finite elevation"), std::string::npos) << what;
+    }
+  }
+}
+
+TEST(StoreySet, RejectsAMalformedEntryNamingTheFile) {
+  Dir d;
+  write(d.file("x.storeys.yaml"), "storeys:\n  - {name: G, elevation: high, map: g.yaml}\n  - {name: H}\n");
+  try {
+    loadStoreySet(d.file("x.storeys.yaml"));
+    FAIL();
+  } catch (const MapLoadError& e) {
+    EXPECT_NE(std::string(e.what()).find("x.storeys.yaml': malformed storey entry"), std::string::npos) << e.what();
+  }
+}
+
 TEST(StoreySet, SingleMapPicksUpTheSidecarBesideIt) {
   Dir d;
   write(d.file("m.yaml"), "image: m.pgm\n");
