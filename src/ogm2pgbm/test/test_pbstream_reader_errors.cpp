@@ -2,6 +2,13 @@
 // never a crash, a hang or an allocation driven by an untrusted size.
 #include <gtest/gtest.h>
 
+#include <sys/resource.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <cstdlib>
+#include <functional>
+#include <sstream>
 #include <random>
 #include <set>
 
@@ -259,6 +266,147 @@ TEST_F(HostilePbstream, NeverCrashesOnRandomByteFlips) {
     } catch (const PbstreamError&) {
     }
   }
+}
+
+// --- Issue 8's list, cases the tests above do not pin ---------------------------------------------
+
+// Protobuf wire pieces: a length-delimited field and a varint field. Appended to a serialized message they
+// merge into it (sub-messages merge, repeated fields append, scalars are replaced), which lets a test change
+// one field of a real record.
+std::string lengthField(int number, const std::string& bytes) {
+  std::string out(1, static_cast<char>((number << 3) | 2));
+  for (uint64_t n = bytes.size(); ; n >>= 7) {
+    out += static_cast<char>((n & 0x7f) | (n >= 0x80 ? 0x80 : 0));
+    if (n < 0x80) break;
+  }
+  return out + bytes;
+}
+std::string varintField(int number, uint64_t value) {
+  std::string out(1, static_cast<char>(number << 3));
+  for (;; value >>= 7) {
+    out += static_cast<char>((value & 0x7f) | (value >= 0x80 ? 0x80 : 0));
+    if (value < 0x80) break;
+  }
+  return out;
+}
+// SerializedData{submap{submap_2d{grid{<grid_fields>}}}}.
+std::string submapGridFields(const std::string& grid_fields) {
+  return lengthField(3, lengthField(2, lengthField(4, grid_fields)));
+}
+
+TEST_F(HostilePbstream, ReportsASubmapWithoutAPoseInThePoseGraph) {
+  // The first submap record renamed to (0, 7): the pose graph has no pose for it (and lists (0, 0) without a
+  // record). The framing and the messages are fine, so the reader takes it; the validator, which every consumer
+  // runs (graph_localizer's FrozenMap::load, pbstream_to_ogm, pbstream_info), refuses the map naming the submap.
+  std::vector<std::string> r = compressed_;
+  r[3] = gzipBytes(gunzipBytes(compressed_[3]) + lengthField(3, lengthField(1, varintField(2, 7))));
+  const std::string path = scratchDir() + "/submap_without_pose.pbstream";
+  writeFile(path, joinRecords(r));
+  PbstreamReadInfo info;
+  const PoseGraphMap map = readPbstream(path, {}, &info);
+  ASSERT_EQ(info.submaps_without_pose.size(), 1u);
+  EXPECT_EQ(info.submaps_without_pose[0].submap_index, 7);
+  const ValidationReport report = validate(map, &info);
+  EXPECT_FALSE(report.ok());
+  const std::string text = report.toString();
+  EXPECT_NE(text.find("error: submap has no pose in the pose graph (1): submap (0, 7)"), std::string::npos) << text;
+  EXPECT_NE(text.find("pose graph lists submaps that have no Submap record"), std::string::npos) << text;
+}
+
+TEST_F(HostilePbstream, RejectsGridsWithOutOfRangeCells) {
+  // A cell above 16 bits: refused by the reader, naming the submap and the cell.
+  std::vector<std::string> r = compressed_;
+  r[3] = gzipBytes(gunzipBytes(compressed_[3]) + submapGridFields(lengthField(2, std::string("\xf0\xa2\x04", 3))));
+  expectRejected(joinRecords(r), "submap (0, 0): cell 36 holds 70000 (expected a 16-bit correspondence-cost value)");
+  // A cell with bit 15 (Cartographer's update marker) set, one cell more than num_x_cells * num_y_cells: read,
+  // then refused by the validator.
+  r[3] = gzipBytes(gunzipBytes(compressed_[3]) + submapGridFields(lengthField(2, varintField(0, 40000).substr(1))));
+  std::string path = scratchDir() + "/marked_cell.pbstream";
+  writeFile(path, joinRecords(r));
+  PbstreamReadInfo info;
+  PoseGraphMap map = readPbstream(path, {}, &info);
+  std::string text = validate(map, &info).toString();
+  EXPECT_NE(text.find("error: grid values have bit 15 (the update marker) set (1): submap (0, 0): 1 cells"),
+            std::string::npos) << text;
+  EXPECT_NE(text.find("error: grid cells do not match num_x_cells * num_y_cells (1): submap (0, 0) has 37 values, "
+                      "expected 36"), std::string::npos) << text;
+  // Cell limits of 2^30 x 2^30 with 36 cells: named by the validator; nothing sized by the limits is allocated
+  // before it (the reader only keeps the cells the file holds).
+  const std::string limits = lengthField(1, lengthField(3, varintField(1, 1u << 30) + varintField(2, 1u << 30)));
+  r[3] = gzipBytes(gunzipBytes(compressed_[3]) + submapGridFields(limits));
+  path = scratchDir() + "/huge_limits.pbstream";
+  writeFile(path, joinRecords(r));
+  map = readPbstream(path, {}, &info);
+  text = validate(map, &info).toString();
+  EXPECT_NE(text.find("submap (0, 0) has 36 values, expected 1152921504606846976"), std::string::npos) << text;
+}
+
+// Runs `read` in a child process whose address space is capped at its current size plus `headroom` bytes, so
+// an allocation of gigabytes fails there (std::bad_alloc, not a PbstreamError) instead of succeeding lazily.
+// The child exits 0 when `read` threw a PbstreamError containing `expected` within a second, with its peak
+// RSS grown by under 32 MiB.
+[[noreturn]] void readInCappedChild(const std::function<void()>& read, const std::string& expected, size_t headroom) {
+  std::ifstream statm("/proc/self/statm");
+  size_t pages = 0;
+  statm >> pages;
+  const rlim_t cap = pages * static_cast<size_t>(::sysconf(_SC_PAGESIZE)) + headroom;
+  const rlimit limit{cap, cap};
+  if (::setrlimit(RLIMIT_AS, &limit) != 0) std::_Exit(10);
+  rusage before{};
+  ::getrusage(RUSAGE_SELF, &before);
+  const auto t0 = std::chrono::steady_clock::now();
+  int code = 1;  // read returned
+  try {
+    read();
+  } catch (const PbstreamError& e) {
+    code = std::string(e.what()).find(expected) == std::string::npos ? 2 : 0;
+    if (code) std::fprintf(stderr, "message: %s\n", e.what());
+  } catch (const std::bad_alloc&) {
+    code = 3;
+  } catch (...) {
+    code = 4;
+  }
+  rusage after{};
+  ::getrusage(RUSAGE_SELF, &after);
+  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  std::fprintf(stderr, "peak RSS %ld -> %ld KiB, %.3f s\n", before.ru_maxrss, after.ru_maxrss, seconds);
+  if (code == 0 && after.ru_maxrss - before.ru_maxrss > 32 * 1024) code = 5;
+  if (code == 0 && seconds > 1.0) code = 6;
+  std::_Exit(code);
+}
+
+// Runs `read` in a child process whose address space is capped at its current size plus `headroom` bytes, so
+// an allocation of gigabytes fails there (std::bad_alloc, not a PbstreamError) instead of succeeding lazily.
+// Passes when `read` threw a PbstreamError containing `expected` within a second, the child's peak RSS grown
+// by under 32 MiB (exit codes: 1 no error, 2 other message, 3 bad_alloc, 4 other exception, 5 RSS, 6 time).
+void expectFailsFastWithoutAllocating(const std::function<void()>& read, const std::string& expected,
+                                      size_t headroom = size_t{256} << 20) {
+  EXPECT_EXIT(readInCappedChild(read, expected, headroom), ::testing::ExitedWithCode(0), "");
+}
+
+TEST_F(HostilePbstream, RejectsAHugeDeclaredSizeWithoutAllocating) {
+  // A crafted header: the magic, then a record declaring 2^40 bytes (1 TiB) followed by a few bytes.
+  const uint64_t tib = uint64_t{1} << 40;
+  const std::string header = u64le(kPbstreamMagic) + u64le(tib) + std::string("\x1f\x8b\x08\x00", 4);
+  const std::string path = scratchDir() + "/declares_1tib.pbstream";
+  writeFile(path, header);
+  expectFailsFastWithoutAllocating([&] { readPbstream(path); },
+                                   "record 0 at byte 8: size field says 1099511627776 bytes but only 4 remain");
+  // The same bytes from memory.
+  expectFailsFastWithoutAllocating(
+      [&] {
+        std::istringstream in(header);
+        readPbstream(in, "in-memory");
+      },
+      "pbstream 'in-memory': record 0 at byte 8: size field says 1099511627776 bytes");
+  // A file that really is 1 TiB long (sparse: no disk used) so the size field fits it: the record limit (1 GiB)
+  // refuses it before anything is read.
+  const std::string sparse = scratchDir() + "/sparse_1tib.pbstream";
+  writeFile(sparse, header);
+  if (::truncate(sparse.c_str(), static_cast<off_t>(tib + 16)) != 0) GTEST_SKIP() << "no sparse files here";
+  expectFailsFastWithoutAllocating([&] { readPbstream(sparse); },
+                                   "size field says 1099511627776 bytes, more than the record limit of 1073741824");
+  std::remove(sparse.c_str());
 }
 
 }  // namespace
