@@ -11,6 +11,8 @@
 #include <sstream>
 #include <unistd.h>
 
+#include "image_header.h"
+
 namespace bim_map_server {
 namespace fs = std::filesystem;
 
@@ -34,38 +36,32 @@ double requireNumber(const YAML::Node& root, const char* key, const std::string&
   return v;
 }
 
-// The size a binary PGM/PPM header (P5/P6, map_server's usual format) declares, checked against the file
-// before the image is decoded: a truncated file, or a header declaring far more pixels than the file holds
-// (OpenCV would allocate for it, or throw past its pixel limit), gets a message saying so. Other formats are
-// left to the decoder.
-void checkNetpbmSize(const std::string& yaml_path, const std::string& image_path) {
-  std::ifstream in(image_path, std::ios::binary);
-  char magic[2] = {0, 0};
-  if (!in.read(magic, 2) || magic[0] != 'P' || (magic[1] != '5' && magic[1] != '6')) return;
-  uint64_t fields[3] = {0, 0, 0};  // width, height, maxval
-  for (uint64_t& field : fields) {
-    int c = in.get();
-    while (c == '#' || std::isspace(c)) {
-      if (c == '#') while (c != '\n' && c != EOF) c = in.get();
-      c = in.get();
-    }
-    if (!std::isdigit(c)) return;  // malformed: the decoder reports it
-    for (int digits = 0; std::isdigit(c) && digits < 12; ++digits, c = in.get()) field = field * 10 + (c - '0');
+// Checks the size an image's header declares against the file and the cell limit before the image is
+// decoded: OpenCV allocates for the declared size first (up to 2^30 pixels, 8 GiB for 16-bit RGBA), so a
+// truncated file or a header declaring far more pixels than the file can hold, even compressed, is refused
+// here, with a message saying so.
+void checkDeclaredSize(const std::string& yaml_path, const std::string& image_path) {
+  ImageHeader h;
+  try {
+    h = readImageHeader(image_path);
+  } catch (const std::invalid_argument& e) {
+    fail(yaml_path, "image '" + image_path + "' cannot be decoded: it " + e.what() + " (map_server maps are 8-bit pgm or png)");
   }
-  const uint64_t header = static_cast<uint64_t>(in.tellg());  // one whitespace byte after maxval consumed
-  const uint64_t file_size = fs::file_size(image_path);
-  // In double: 12-digit fields would overflow a product of integers.
-  const double expected = static_cast<double>(fields[0]) * static_cast<double>(fields[1]) *
-                          (magic[1] == '6' ? 3 : 1) * (fields[2] > 255 ? 2 : 1);
-  const uint64_t held = file_size > header ? file_size - header : 0;
-  if (fields[0] == 0 || fields[1] == 0 || expected > static_cast<double>(held)) {
-    std::ostringstream problem;
-    problem.precision(0);
-    problem << std::fixed << "image '" << image_path << "' is truncated or inconsistent: its header declares "
-            << fields[0] << " x " << fields[1] << " pixels (" << expected << " bytes) but the file holds " << held
-            << " bytes of pixel data";
-    fail(yaml_path, problem.str());
+  char bytes[64];
+  std::snprintf(bytes, sizeof bytes, "%.0f", h.pixel_bytes);
+  const std::string declared = "its header declares " + std::to_string(h.width) + " x " + std::to_string(h.height) +
+                               " pixels (" + bytes + " bytes)";
+  if (h.width == 0 || h.height == 0 || h.pixel_bytes > static_cast<double>(h.data_bytes) * h.max_ratio) {
+    std::string problem = "image '" + image_path + "' is truncated or inconsistent: " + declared +
+                          " but the file holds " + std::to_string(h.data_bytes) + " bytes of pixel data";
+    if (h.max_ratio > 1.0)
+      problem += " (a " + h.format + " holds at most " + std::to_string(static_cast<int>(h.max_ratio)) +
+                 " times that)";
+    fail(yaml_path, problem);
   }
+  if (static_cast<double>(h.width) * static_cast<double>(h.height) > static_cast<double>(kMaxMapCells))
+    fail(yaml_path, "image '" + image_path + "' is too large: " + declared + ", more than the " +
+                        std::to_string(kMaxMapCells) + " cells a map may have");
 }
 
 }  // namespace
@@ -155,7 +151,7 @@ OccupancyMap loadMapImage(const MapYaml& yaml) {
   std::error_code ec;
   if (!fs::is_regular_file(yaml.image_path, ec))
     fail(yaml.yaml_path, "image '" + yaml.image_path + "' not found");
-  checkNetpbmSize(yaml.yaml_path, yaml.image_path);
+  checkDeclaredSize(yaml.yaml_path, yaml.image_path);
   cv::Mat img;
   try {
     img = cv::imread(yaml.image_path, cv::IMREAD_UNCHANGED);

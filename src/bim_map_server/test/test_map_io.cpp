@@ -373,7 +373,103 @@ TEST(MapIoBadInput, RejectsAPngDeclaringMorePixelsThanOpenCvAllows) {
   write(dir.file("m.yaml"), yamlFor("huge.png"));
   const std::string what = loadError(dir.file("m.yaml"));
   EXPECT_NE(what.find("m.yaml"), std::string::npos) << what;
-  EXPECT_NE(what.find("huge.png' cannot be decoded: "), std::string::npos) << what;
+  EXPECT_NE(what.find("huge.png' is truncated or inconsistent: its header declares 100000 x 100000 pixels"),
+            std::string::npos) << what;
+}
+
+namespace {
+
+std::string be32(uint32_t v) {
+  return {static_cast<char>(v >> 24), static_cast<char>(v >> 16), static_cast<char>(v >> 8), static_cast<char>(v)};
+}
+std::string le32(uint32_t v) {
+  return {static_cast<char>(v), static_cast<char>(v >> 8), static_cast<char>(v >> 16), static_cast<char>(v >> 24)};
+}
+std::string le16(uint16_t v) { return {static_cast<char>(v), static_cast<char>(v >> 8)}; }
+
+// A grey 8-bit PNG declaring width x height, with `idat` as its (unchecked) image data.
+std::string pngDeclaring(uint32_t width, uint32_t height, const std::string& idat) {
+  const std::string ihdr = "IHDR" + be32(width) + be32(height) + std::string("\x08\x00\x00\x00\x00", 5);
+  return "\x89PNG\r\n\x1a\n" + be32(13) + ihdr + be32(pngCrc(ihdr)) + be32(idat.size()) + "IDAT" + idat +
+         be32(pngCrc("IDAT" + idat)) + be32(0) + "IEND" + be32(pngCrc("IEND"));
+}
+
+// A 24-bit BMP declaring width x height with `compression`, and `data` as its pixels.
+std::string bmpDeclaring(int32_t width, int32_t height, uint32_t compression, const std::string& data) {
+  return "BM" + le32(54 + data.size()) + le32(0) + le32(54) + le32(40) + le32(width) + le32(height) + le16(1) +
+         le16(24) + le32(compression) + le32(data.size()) + le32(2835) + le32(2835) + le32(0) + le32(0) + data;
+}
+
+// Loads `image` (bytes) as a map and returns the error; the peak RSS may grow by 64 MiB at most.
+std::string loadErrorOfImage(const std::string& image) {
+  TempDir dir;
+  std::ofstream(dir.file("m.img"), std::ios::binary) << image;
+  write(dir.file("m.yaml"), yamlFor("m.img"));
+  const long before = peakRssKiB();
+  const std::string what = loadError(dir.file("m.yaml"));
+  EXPECT_LT(peakRssKiB() - before, 64 * 1024) << "KiB of peak RSS more for: " << what;
+  EXPECT_NE(what.find("m.yaml"), std::string::npos) << what;
+  return what;
+}
+
+}  // namespace
+
+// Found by fuzz_map_loader: a tiny compressed or ASCII image declaring 30000 x 30000 pixels made OpenCV
+// allocate 900 MB before it found the data missing (below its 2^30-pixel limit, so no exception either).
+TEST(MapIoBadInput, RejectsADeclaredSizeTheFileCannotHoldWithoutAllocating) {
+  std::string what = loadErrorOfImage(pngDeclaring(30000, 30000, std::string(100, '\0')));
+  EXPECT_NE(what.find("is truncated or inconsistent: its header declares 30000 x 30000 pixels (900030000 bytes) but "
+                      "the file holds 124 bytes of pixel data (a png holds at most 1032 times that)"),
+            std::string::npos) << what;
+  what = loadErrorOfImage("P2\n30000 30000\n255\n0 0 0\n");  // ASCII: a digit and a separator a pixel
+  EXPECT_NE(what.find("declares 30000 x 30000 pixels (1799999999 bytes) but the file holds 6 bytes"), std::string::npos)
+      << what;
+  what = loadErrorOfImage("P4\n30000 30000\n" + std::string(100, '\0'));  // bitmap: 8 pixels a byte
+  EXPECT_NE(what.find("(112500000 bytes) but the file holds 100 bytes"), std::string::npos) << what;
+  what = loadErrorOfImage(bmpDeclaring(30000, -30000, 0, std::string(100, '\0')));  // top-down
+  EXPECT_NE(what.find("declares 30000 x 30000 pixels (2700000000 bytes) but the file holds 100 bytes"),
+            std::string::npos) << what;
+  // A JPEG frame header declaring 60000 x 60000 grey pixels in a few bytes.
+  what = loadErrorOfImage(std::string("\xff\xd8\xff\xe0\x00\x04\x00\x00\xff\xc0\x00\x0b\x08\xea\x60\xea\x60\x01\x01\x11\x00", 21) +
+                          std::string(100, '\0'));
+  EXPECT_NE(what.find("declares 60000 x 60000 pixels (3600000000 bytes) but the file holds 113 bytes of pixel data "
+                      "(a jpeg holds at most 512 times that)"), std::string::npos) << what;
+  // A little-endian TIFF directory: 40000 x 40000, 8 bits, 1 sample, uncompressed.
+  std::string tiff = std::string("II*\0", 4) + le32(8) + le16(4);
+  for (const auto& [tag, value] : {std::pair<uint16_t, uint32_t>{256, 40000}, {257, 40000}, {258, 8}, {277, 1}})
+    tiff += le16(tag) + le16(4) + le32(1) + le32(value);
+  what = loadErrorOfImage(tiff + le32(0) + std::string(100, '\0'));
+  EXPECT_NE(what.find("declares 40000 x 40000 pixels (1600000000 bytes) but the file holds 162 bytes"),
+            std::string::npos) << what;
+}
+
+TEST(MapIoBadInput, RejectsAMapOfMoreThanTheCellLimit) {
+  // 20000 x 10000 cells with enough (unchecked) data to hold them compressed: over kMaxMapCells all the same.
+  const std::string what = loadErrorOfImage(pngDeclaring(20000, 10000, std::string(200 * 1024, '\0')));
+  EXPECT_NE(what.find("is too large: its header declares 20000 x 10000 pixels (200010000 bytes), more than the "
+                      "100000000 cells a map may have"), std::string::npos) << what;
+}
+
+TEST(MapIoBadInput, RejectsImageFormatsItDoesNotCheck) {
+  // An RLE bitmap can skip 255 x 255 pixels in 4 bytes: its declared size says nothing about the file.
+  std::string what = loadErrorOfImage(bmpDeclaring(4, 4, 1, std::string("\x00\x01", 2)));
+  EXPECT_NE(what.find("cannot be decoded: it is a compressed bmp"), std::string::npos) << what;
+  what = loadErrorOfImage("RIFF\x10\0\0\0WEBPVP8 ");
+  EXPECT_NE(what.find("cannot be decoded: it is not a pgm/ppm/pbm, png, bmp, jpeg or tiff image"), std::string::npos)
+      << what;
+  what = loadErrorOfImage("P5 12 1");  // no maxval
+  EXPECT_NE(what.find("malformed netpbm header"), std::string::npos) << what;
+}
+
+TEST(MapIoBadInput, StillLoadsUncompressedBmpAndTiffMaps) {
+  TempDir dir;
+  for (const char* name : {"m.bmp", "m.tiff"}) {
+    writeTestImage(dir.file(name));
+    write(dir.file("m.yaml"), yamlFor(name));
+    const OccupancyMap map = loadMap(dir.file("m.yaml"));
+    EXPECT_EQ(map.width, 3) << name;
+    EXPECT_EQ(map.at(1, 1), kOccupied) << name;
+  }
 }
 
 TEST(MapIoBadInput, LoadsFromPathsThatAreNotUtf8) {

@@ -1,6 +1,7 @@
 // Reading and writing map_server maps (yaml + image): the one loader every package uses.
 #pragma once
 
+#include <cstdint>
 #include <stdexcept>
 #include <string>
 
@@ -29,6 +30,10 @@ struct MapYaml {
 // Parses and validates a map_server yaml (image, resolution, origin, negate, occupied_thresh and
 // free_thresh required as map_server requires them; mode optional). Throws MapLoadError.
 MapYaml readMapYaml(const std::string& yaml_path);
+
+// The largest map loadMapImage accepts: 10^8 cells (e.g. 500 m x 500 m at 5 cm), as the pbstream
+// renderer's max_cells. A header declaring more is refused before anything is allocated for it.
+constexpr uint64_t kMaxMapCells = 100000000;
 
 // Converts an 8-bit image (grey, grey+alpha, RGB or RGBA, row 0 at the top) to grid values with
 // map_server's rules. Throws MapLoadError for other depths.
