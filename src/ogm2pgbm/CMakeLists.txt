@@ -121,6 +121,14 @@ if(CATKIN_ENABLE_TESTING)
   target_link_libraries(test_pbstream_reader_errors ogm2pgbm_core ZLIB::ZLIB gtest_main)
   target_compile_definitions(test_pbstream_reader_errors PRIVATE ${OGM2PGBM_TEST_DEFINITIONS})
 
+  # The command-line tools on bad input (exit code, message, no partial output).
+  catkin_add_gtest(test_tools_bad_input test/test_tools_bad_input.cpp)
+  target_link_libraries(test_tools_bad_input ogm2pgbm_core ZLIB::ZLIB gtest_main)
+  target_compile_definitions(test_tools_bad_input PRIVATE ${OGM2PGBM_TEST_DEFINITIONS}
+    OGM2PGBM_EXE="$<TARGET_FILE:ogm2pgbm>" PBSTREAM_TO_OGM_EXE="$<TARGET_FILE:pbstream_to_ogm>"
+    PBSTREAM_INFO_EXE="$<TARGET_FILE:pbstream_info>")
+  add_dependencies(test_tools_bad_input ogm2pgbm pbstream_to_ogm pbstream_info)
+
   catkin_add_gtest(test_run_simulator test/test_run_simulator.cpp)
   target_link_libraries(test_run_simulator ogm2pgbm_core gtest_main)
 

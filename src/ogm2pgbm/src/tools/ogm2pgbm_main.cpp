@@ -1,5 +1,6 @@
 // ogm2pgbm MAP.yaml -o MAP.pbstream [options]: occupancy grid -> Cartographer pose-graph map, written directly.
 #include <sys/resource.h>
+#include <unistd.h>
 
 #include <chrono>
 #include <cmath>
@@ -179,15 +180,20 @@ int main(int argc, char** argv) {
   if (!result.free_space.warning.empty()) std::cerr << "ogm2pgbm: warning: map '" << input << "': " << result.free_space.warning << "\n";
 
   const auto write_start = std::chrono::steady_clock::now();
+  // All or nothing, and an earlier map stays until this run has all its files: the bag goes to a temporary name,
+  // the preview and then the pbstream each through their own temporary file, the bag is renamed last.
+  const std::string bag_tmp = bag + ".tmp" + std::to_string(::getpid()) + ".bag";
+  bool preview_written = false;
   try {
-    writePbstream(result.map, output);
-    if (!bag.empty()) writeBag(bag, result, o.sensor, RayCaster(map, o.free_space.free_max, o.free_space.occupied_min));
+    if (!bag.empty()) writeBag(bag_tmp, result, o.sensor, RayCaster(map, o.free_space.free_max, o.free_space.occupied_min));
     if (want_preview) writePng(renderPreview(map, result), preview);
+    preview_written = want_preview;
+    writePbstream(result.map, output);
+    if (!bag.empty()) fs::rename(bag_tmp, bag);
   } catch (const std::exception& e) {
     std::error_code ec;
-    // No partial output: what this run wrote goes again if any part failed.
-    fs::remove(output, ec);
-    if (!bag.empty()) fs::remove(bag, ec);
+    if (!bag.empty()) fs::remove(bag_tmp, ec);
+    if (preview_written) fs::remove(preview, ec);
     std::cerr << "ogm2pgbm: " << e.what() << "\n";
     return 2;
   }
