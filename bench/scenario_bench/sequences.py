@@ -121,8 +121,9 @@ def generate(out_dir: str, storey: Storey, names: list[str], cfg: ScenarioConfig
         with_people = name.endswith("-2")
         bag = os.path.join(seq_dir, name + ".bag")
         meta_path = os.path.join(seq_dir, name + ".json")
+        # v2: /tf_static recorded latched (bags of v1 are simulated again)
         key = _digest(yamls[world], os.path.splitext(yamls[world])[0] + ".pgm", route_csv,
-                      people_csv.get(world) if with_people else None, sim.args(), "simulate_run v1")
+                      people_csv.get(world) if with_people else None, sim.args(), "simulate_run v2")
         seq = Sequence(name, world, with_people, bag, yamls[world], storey.yaml_path)
         if not regenerate and os.path.isfile(bag) and os.path.isfile(meta_path):
             with open(meta_path) as f:

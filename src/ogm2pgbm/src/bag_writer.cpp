@@ -60,7 +60,17 @@ SimulatedBagWriter::~SimulatedBagWriter() {
 void SimulatedBagWriter::writeStaticTransforms(const ros::Time& stamp) {
   tf2_msgs::TFMessage msg;
   msg.transforms.push_back(transform(stamp, frames_.base, frames_.laser, frames_.laser_x, frames_.laser_y, frames_.laser_yaw));
-  bag_->write("/tf_static", stamp, msg);
+  // Latched, as robot_state_publisher and static_transform_publisher publish it (and `rosbag record` records
+  // it): `rosbag play` then latches it too, so a node started or restarted during the playback still gets the
+  // laser's mounting.
+  // A connection header given to rosbag is stored as is: it needs the type, md5sum and definition too.
+  const auto header = boost::make_shared<ros::M_string>();
+  (*header)["type"] = ros::message_traits::datatype(msg);
+  (*header)["md5sum"] = ros::message_traits::md5sum(msg);
+  (*header)["message_definition"] = ros::message_traits::definition(msg);
+  (*header)["callerid"] = "/simulate_run";
+  (*header)["latching"] = "1";
+  bag_->write("/tf_static", stamp, msg, header);
 }
 
 void SimulatedBagWriter::writeScan(const ros::Time& stamp, const LaserSpec& spec, const std::vector<float>& ranges,

@@ -2,7 +2,10 @@
 #include <geometry_msgs/PoseStamped.h>
 #include <gtest/gtest.h>
 #include <ros/ros.h>
+#include <rosbag/bag.h>
+#include <rosbag/view.h>
 #include <sensor_msgs/LaserScan.h>
+#include <tf2_msgs/TFMessage.h>
 #include <unistd.h>
 
 #include <cmath>
@@ -71,6 +74,51 @@ TEST(BagPlayback, ScansMatchRayCastingFromTheGroundTruth) {
   EXPECT_EQ(mismatches, 0u) << "of " << beams << " beams";
   EXPECT_EQ(g_scans.begin()->second.ranges.size(), 1081u);
   EXPECT_NEAR(g_scans.begin()->second.angle_min, -135.0 * M_PI / 180.0, 1e-6);
+  std::filesystem::remove_all(dir);
+}
+
+// /tf_static is recorded latched (as `rosbag record` records robot_state_publisher's), so `rosbag play` latches
+// it: a node subscribing in the middle of the playback (a restarted nodelet) still gets the laser's mounting.
+TEST(BagPlayback, StaticTransformsAreLatched) {
+  const std::string map_yaml = std::string(SHARED_DATA_DIR) + "/ogm/OGM_empty.yaml";
+  const std::string dir = "/tmp/ogm2pgbm_bag_latch_test_" + std::to_string(::getpid());
+  std::filesystem::create_directories(dir);
+  const std::string bag_path = dir + "/run.bag";
+  const std::string cmd = std::string(OGM2PGBM_EXE) + " " + map_yaml + " -o " + dir + "/m.pbstream --bag " + bag_path +
+                          " --quiet --no-preview";
+  ASSERT_EQ(std::system(cmd.c_str()), 0) << cmd;
+  {
+    rosbag::Bag bag(bag_path);
+    rosbag::View view(bag, rosbag::TopicQuery("/tf_static"));
+    ASSERT_EQ(view.getConnections().size(), 1u);
+    const auto& header = view.getConnections()[0]->header;
+    ASSERT_TRUE(header);
+    EXPECT_EQ(header->count("latching") ? header->at("latching") : "(none)", "1");
+  }
+
+  // Subscribed only after the bag started playing (and its one /tf_static message went out).
+  const std::string play = "rosbag play -q " + bag_path + " & echo $! > " + dir + "/play.pid";
+  ASSERT_EQ(std::system(play.c_str()), 0) << play;
+  ros::Duration(2.5).sleep();
+  ros::NodeHandle nh;
+  std::mutex m;
+  size_t received = 0;
+  ros::Subscriber s = nh.subscribe<tf2_msgs::TFMessage>(
+      "/tf_static", 10, boost::function<void(const tf2_msgs::TFMessage::ConstPtr&)>([&](const tf2_msgs::TFMessage::ConstPtr& msg) {
+        std::lock_guard<std::mutex> l(m);
+        received += msg->transforms.size();
+      }));
+  for (int i = 0; i < 50; ++i) {
+    {
+      std::lock_guard<std::mutex> l(m);
+      if (received > 0) break;
+    }
+    ros::Duration(0.1).sleep();
+  }
+  s.shutdown();
+  EXPECT_EQ(std::system(("kill $(cat " + dir + "/play.pid) 2>/dev/null; wait").c_str()), 0);
+  std::lock_guard<std::mutex> l(m);
+  EXPECT_EQ(received, 1u) << "a late subscriber did not get the latched /tf_static";
   std::filesystem::remove_all(dir);
 }
 
