@@ -119,6 +119,9 @@ class GraphLocalizerNodelet : public nodelet::Nodelet {
         return;
       }
       startPose();
+      // Latched from the start, not only from the first usable scan on: GMCL, dormant while we track, wakes on
+      // our IDLE, also when this nodelet is restarted in a running system (and its scans cannot be used yet).
+      publishStatus(ros::Time::now(), wait_for_handoff_ ? "started: waiting for a hand-off" : "started");
     }
 
     tf_buffer_ = std::make_unique<tf2_ros::Buffer>(ros::Duration(30.0));

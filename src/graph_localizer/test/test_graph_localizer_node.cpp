@@ -330,6 +330,19 @@ TEST(GraphLocalizerNode, TracksOnAMapWrittenByRealCartographer) {
   unloadLocalizer("gl3");
 }
 
+// A localizer (re)started in a running system says so on its latched status at once, before any scan: GMCL,
+// dormant while the previous one tracked, wakes on it even when the new one cannot use the scans yet.
+TEST(GraphLocalizerNode, PublishesItsStatusBeforeTheFirstScan) {
+  ASSERT_TRUE(loadLocalizer("started", {{"pbstream", std::string(SHARED_DATA_DIR) + "/pbstream/ogm2pgbm_empty_office.pbstream"}},
+                            {}, true));
+  auto status = ros::topic::waitForMessage<LocalizationStatus>("/started/status", ros::Duration(10.0));
+  ASSERT_TRUE(status) << "no status without scans";
+  EXPECT_NE(status->state, LocalizationStatus::TRACKING);
+  EXPECT_FALSE(status->publishing_tf);
+  EXPECT_EQ(status->message.rfind("started", 0), 0u) << status->message;
+  unloadLocalizer("started");
+}
+
 TEST(GraphLocalizerNode, BadMapsLeaveTheManagerAlive) {
   const std::string dir = g_dir.empty() ? "/tmp" : g_dir;
   std::ofstream(dir + "/garbage.pbstream") << "this is not a pbstream";
