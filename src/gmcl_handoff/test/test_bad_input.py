@@ -1,7 +1,8 @@
 #!/usr/bin/python3
-"""The GMCL nodelet on bad input: a map with no free space, NaN / Inf / empty scans, a scan whose frame has no
-transform, an initialpose in the wrong frame. Each is logged naming the input and skipped; the nodelet (and
-its manager) stay up and localize once good input arrives."""
+"""The GMCL nodelet on bad input: a map with no free space, NaN / Inf / negative / empty scans, a scan whose frame
+has no transform, an impossible angle_increment, an initialpose in the wrong frame. Each is logged naming the input
+and skipped; the nodelet (and its manager) stay up and localize once good input arrives. A change of beam count and
+a jump of the odometry are survived: the pose stays (or comes back) on the truth."""
 import math
 import sys
 import time
@@ -75,6 +76,8 @@ class BadInputTest(unittest.TestCase):
         rospy.Timer(rospy.Duration(0.05), cls.publish_odom)
         cls.wait_for(lambda: cls.status, 30.0)
 
+    odom = (0.0, 0.0, 0.0)  # odom -> base_link (x, y, yaw): the robot stands still; a change is an odometry jump
+
     @classmethod
     def publish_odom(cls, _):
         if rospy.is_shutdown():
@@ -82,7 +85,8 @@ class BadInputTest(unittest.TestCase):
         t = TransformStamped()
         t.header.stamp = rospy.Time.now()
         t.header.frame_id, t.child_frame_id = "odom", "base_link"
-        t.transform.rotation.w = 1.0
+        t.transform.translation.x, t.transform.translation.y = cls.odom[0], cls.odom[1]
+        t.transform.rotation.z, t.transform.rotation.w = math.sin(cls.odom[2] / 2), math.cos(cls.odom[2] / 2)
         cls.tf.sendTransform(t)
 
     @staticmethod
@@ -92,18 +96,44 @@ class BadInputTest(unittest.TestCase):
             time.sleep(0.05)
         return condition()
 
-    def scan(self, ranges, frame="laser"):
+    def scan(self, ranges, frame="laser", angle_increment=1.5 * math.pi / 540):
         s = LaserScan()
         s.header.stamp = rospy.Time.now() - rospy.Duration(0.1)  # odometry exists for that time
         s.header.frame_id = frame
-        s.angle_min, s.angle_increment = -0.75 * math.pi, 1.5 * math.pi / 540
-        s.angle_max = s.angle_min + 540 * s.angle_increment
+        s.angle_min, s.angle_increment = -0.75 * math.pi, angle_increment
+        s.angle_max = s.angle_min + max(0, len(ranges) - 1) * s.angle_increment
         s.range_min, s.range_max = 0.06, 10.0
         s.ranges = ranges
         self.scan_pub.publish(s)
 
-    def logged(self, *fragments):
-        return self.wait_for(lambda: any(all(f in m for f in fragments) for m in self.logs), 10.0)
+    def logged(self, *fragments, since=0):
+        """A message holding all fragments arrived (among the messages from index `since` on)."""
+        return self.wait_for(lambda: any(all(f in m for f in fragments) for m in self.logs[since:]), 10.0)
+
+    def error(self):
+        """Distance of the last gmcl_pose from the truth."""
+        p = self.poses[-1].pose.pose.position
+        return math.hypot(p.x - TRUE_POSE[0], p.y - TRUE_POSE[1])
+
+    def updates(self, ranges, n, angle_increment=1.5 * math.pi / 540):
+        """n scans, each with a no-motion update (the robot stands still); True if gmcl_pose followed them."""
+        before = len(self.poses)
+        for _ in range(n):
+            self.scan(ranges, angle_increment=angle_increment)
+            time.sleep(0.1)
+            self.alive()
+        return self.wait_for(lambda: len(self.poses) > before + n // 3, 10.0)
+
+    def localize_at_truth(self):
+        pose = PoseWithCovarianceStamped()
+        pose.header.frame_id = "map"
+        pose.header.stamp = rospy.Time.now()
+        pose.pose.pose.position.x, pose.pose.pose.position.y = TRUE_POSE[0] + 0.2, TRUE_POSE[1] - 0.15
+        pose.pose.pose.orientation.z = math.sin((TRUE_POSE[2] + 0.05) / 2)
+        pose.pose.pose.orientation.w = math.cos((TRUE_POSE[2] + 0.05) / 2)
+        pose.pose.covariance[0] = pose.pose.covariance[7] = 0.05
+        pose.pose.covariance[35] = 0.02
+        self.pose_pub.publish(pose)
 
     def alive(self):
         rospy.wait_for_service("request_nomotion_update", 5.0)
@@ -147,15 +177,7 @@ class BadInputTest(unittest.TestCase):
 
         # Good input again: an initial pose in the map frame (the room is symmetric under a half turn, so
         # a global localization could not tell), then scans with no-motion updates.
-        good_pose = PoseWithCovarianceStamped()
-        good_pose.header.frame_id = "map"
-        good_pose.header.stamp = rospy.Time.now()
-        good_pose.pose.pose.position.x, good_pose.pose.pose.position.y = TRUE_POSE[0] + 0.2, TRUE_POSE[1] - 0.15
-        good_pose.pose.pose.orientation.z = math.sin((TRUE_POSE[2] + 0.05) / 2)
-        good_pose.pose.pose.orientation.w = math.cos((TRUE_POSE[2] + 0.05) / 2)
-        good_pose.pose.covariance[0] = good_pose.pose.covariance[7] = 0.05
-        good_pose.pose.covariance[35] = 0.02
-        self.pose_pub.publish(good_pose)
+        self.localize_at_truth()
         self.assertTrue(self.logged("gmcl: initial pose"))
         before = len(self.poses)
         for _ in range(15):
@@ -167,6 +189,62 @@ class BadInputTest(unittest.TestCase):
         print("pose after good scans: %.2f %.2f (truth %.2f %.2f)" % (p.x, p.y, TRUE_POSE[0], TRUE_POSE[1]),
               file=sys.stderr)
         self.assertLess(math.hypot(p.x - TRUE_POSE[0], p.y - TRUE_POSE[1]), 0.1)
+
+    def test_scan_geometry_changes_and_odometry_jumps(self):
+        angles = [-0.75 * math.pi + i * 1.5 * math.pi / 540 for i in range(541)]
+        good = room_ranges(TRUE_POSE, angles, 10.0)
+        since = len(self.logs)
+        self.map_pub.publish(room_map(free=True))
+        self.assertTrue(self.logged("gmcl: map from topic map", since=since))
+        time.sleep(0.5)
+        since = len(self.logs)
+        self.localize_at_truth()
+        self.assertTrue(self.logged("gmcl: initial pose", since=since))
+        self.assertTrue(self.updates(good, 15), "no gmcl_pose after good scans")
+        self.assertLess(self.error(), 0.1)
+
+        # Negative ranges only (each kind of problem is logged at once, then at most every 5 s: NaN and Inf scans
+        # of the other test share this one's message).
+        time.sleep(5.2)
+        since = len(self.logs)
+        for _ in range(3):
+            self.scan([-1.0] * 541)
+            time.sleep(0.2)
+        self.assertTrue(self.logged("skipped", "negative", since=since), "no message about the negative ranges")
+
+        # An impossible angle_increment: NaN, 0, or 541 beams spread over 810 degrees.
+        for increment, words in ((float("nan"), "angle_increment is not finite"), (0.0, "angle_increment is 0"),
+                                 (4.5 * math.pi / 540, "covers more than 360 degrees")):
+            since = len(self.logs)
+            self.scan(good, angle_increment=increment)
+            self.assertTrue(self.logged("skipped", words, since=since), "no message about %s" % words)
+        self.assertTrue(self.updates(good, 10))
+        self.assertLess(self.error(), 0.1, "the pose moved after the scans with a wrong angle_increment")
+
+        # The driver halves the beam count (every other beam, twice the increment), then restores it.
+        since = len(self.logs)
+        self.assertTrue(self.updates(good[::2], 15, angle_increment=3.0 * math.pi / 540))
+        self.assertLess(self.error(), 0.1, "lost the pose at 271 instead of 541 beams")
+        self.assertTrue(self.updates(good, 10))
+        self.assertLess(self.error(), 0.1, "lost the pose back at 541 beams")
+        self.assertFalse(any("skipped" in m for m in self.logs[since:]), self.logs[since:])
+
+        # The odometry jumps by 0.5 m and 0.3 rad while the robot stands still (a glitch or a reset of the wheel
+        # odometry): GMCL takes it as motion, as AMCL does, and its scans pull it back onto the truth.
+        try:
+            type(self).odom = (0.5, 0.0, 0.3)
+            time.sleep(0.3)
+            errors = []
+            for _ in range(10):
+                self.assertTrue(self.updates(good, 5))
+                errors.append(self.error())
+                if errors[-1] < 0.1:
+                    break
+            print("errors after the odometry jump: %s" % ["%.2f" % e for e in errors], file=sys.stderr)
+            self.assertLess(errors[-1], 0.1, "not back on the truth after the odometry jump")
+        finally:
+            type(self).odom = (0.0, 0.0, 0.0)
+        self.assertTrue(self.alive())
 
 
 if __name__ == "__main__":
