@@ -478,6 +478,209 @@ TEST(GraphLocalizerNode, BadScansAndMissingTfAreSkippedWithAWarning) {
   unloadLocalizer("bad3");
 }
 
+// A robot standing still in the test building, driven step by step on a fresh sim clock: each step publishes
+// the clock, odom -> base_link and one scan to its own localizer instance `name` (loaded by start()).
+class StandingRobot {
+ public:
+  StandingRobot(const std::string& name, const graph_localizer::Pose2& robot, double clock_start)
+      : name_(name), robot_(robot), t_(clock_start), map_(graph_localizer::test::building()), caster_(map_) {
+    ros::NodeHandle nh;
+    clock_ = nh.advertise<rosgraph_msgs::Clock>("/clock", 10);
+    scans_ = nh.advertise<sensor_msgs::LaserScan>("/" + name + "/scan", 100);
+    pose_sub_ = nh.subscribe<geometry_msgs::PoseWithCovarianceStamped>(
+        "/" + name + "/graph_pose", 100,
+        boost::function<void(const geometry_msgs::PoseWithCovarianceStamped::ConstPtr&)>(
+            [this](const geometry_msgs::PoseWithCovarianceStamped::ConstPtr& p) {
+              std::lock_guard<std::mutex> l(mutex_);
+              poses_.push_back(*p);
+            }));
+    status_sub_ = nh.subscribe<LocalizationStatus>(
+        "/" + name + "/status", 100, boost::function<void(const LocalizationStatus::ConstPtr&)>([this](const LocalizationStatus::ConstPtr& m) {
+          std::lock_guard<std::mutex> l(mutex_);
+          states_.push_back(m->state);
+        }));
+    const ogm2pgbm::LaserSpec spec = ogm2pgbm::LaserSpec::fromFieldOfView(1081, 270.0 * M_PI / 180.0, 0.06, 10.0);
+    good_.header.frame_id = "base_link";
+    good_.angle_min = spec.angle_min;
+    good_.angle_increment = spec.angle_increment;
+    good_.angle_max = spec.angle_min + spec.angle_increment * (spec.num_beams - 1);
+    good_.range_min = spec.range_min;
+    good_.range_max = spec.range_max;
+    for (const auto& r : caster_.scan(robot.x, robot.y, robot.yaw, spec, {}))
+      good_.ranges.push_back(r.hit() ? static_cast<float>(r.range) : std::numeric_limits<float>::infinity());
+  }
+  ~StandingRobot() { unloadLocalizer(name_); }
+
+  bool start(const std::string& pbstream) {
+    {
+      std::lock_guard<std::mutex> l(g_rec.mutex);
+      g_rec.warnings.clear();
+    }
+    rewindClock(t_ - 1.0);  // a jump forward from the earlier tests, before the nodelet exists
+    const bool ok = loadLocalizer(name_, {{"pbstream", pbstream}},
+                                  {{"initial_pose_x", robot_.x}, {"initial_pose_y", robot_.y}, {"initial_pose_a", robot_.yaw}},
+                                  true, {{"scan", "/" + name_ + "/scan"}, {"graph_pose", "/" + name_ + "/graph_pose"}});
+    ros::WallDuration(1.0).sleep();
+    return ok;
+  }
+
+  const sensor_msgs::LaserScan& good() const { return good_; }
+
+  // One step: odom -> base_link is `odom_offset` * (the robot in the map), then the scan.
+  void step(sensor_msgs::LaserScan scan) {
+    t_ += 0.025;
+    rosgraph_msgs::Clock c;
+    c.clock = ros::Time(t_);
+    clock_.publish(c);
+    const graph_localizer::Pose2 odom_pose = odom_offset * robot_;
+    geometry_msgs::TransformStamped odom;
+    odom.header.stamp = ros::Time(t_);
+    odom.header.frame_id = "odom";
+    odom.child_frame_id = "base_link";
+    odom.transform.translation.x = odom_pose.x;
+    odom.transform.translation.y = odom_pose.y;
+    odom.transform.rotation.z = std::sin(odom_pose.yaw / 2);
+    odom.transform.rotation.w = std::cos(odom_pose.yaw / 2);
+    tf_.sendTransform(odom);
+    odom.header.stamp = ros::Time(t_ + 0.0125);
+    tf_.sendTransform(odom);
+    scan.header.stamp = ros::Time(t_);
+    scans_.publish(scan);
+    ros::WallDuration(0.02).sleep();
+  }
+  void steps(int n, const sensor_msgs::LaserScan& scan) {
+    for (int i = 0; i < n; ++i) step(scan);
+  }
+
+  bool warned(const std::string& what) const {
+    for (int i = 0; i < 60; ++i) {
+      {
+        std::lock_guard<std::mutex> l(g_rec.mutex);
+        for (const auto& w : g_rec.warnings)
+          if (w.find(what) != std::string::npos) return true;
+      }
+      ros::WallDuration(0.05).sleep();
+    }
+    return false;
+  }
+  size_t numPoses() {
+    std::lock_guard<std::mutex> l(mutex_);
+    return poses_.size();
+  }
+  // Position error [m] plus heading error [rad] of the last graph_pose (infinity when there is none).
+  double lastError() {
+    ros::WallDuration(0.3).sleep();
+    std::lock_guard<std::mutex> l(mutex_);
+    if (poses_.empty()) return std::numeric_limits<double>::infinity();
+    const auto& p = poses_.back().pose.pose;
+    return std::hypot(p.position.x - robot_.x, p.position.y - robot_.y) +
+           std::abs(graph_localizer::normalizeAngle(yawOf(p) - robot_.yaw));
+  }
+  bool allPosesFinite() {
+    std::lock_guard<std::mutex> l(mutex_);
+    for (const auto& p : poses_)
+      if (!std::isfinite(p.pose.pose.position.x) || !std::isfinite(p.pose.pose.position.y) ||
+          !std::isfinite(p.pose.pose.orientation.z) || !std::isfinite(p.pose.pose.orientation.w))
+        return false;
+    return true;
+  }
+  uint8_t lastState() {
+    std::lock_guard<std::mutex> l(mutex_);
+    return states_.empty() ? 255 : states_.back();
+  }
+
+  graph_localizer::Pose2 odom_offset;  // odom's origin in the map frame, inverted: odom = offset * map
+
+ private:
+  std::string name_;
+  graph_localizer::Pose2 robot_;
+  double t_;
+  bim_map_server::OccupancyMap map_;
+  ogm2pgbm::RayCaster caster_;
+  sensor_msgs::LaserScan good_;
+  ros::Publisher clock_, scans_;
+  ros::Subscriber pose_sub_, status_sub_;
+  tf2_ros::TransformBroadcaster tf_;
+  std::mutex mutex_;
+  std::vector<geometry_msgs::PoseWithCovarianceStamped> poses_;
+  std::vector<uint8_t> states_;
+};
+
+// The building's pbstream: the fixture's, or one written here when this test runs alone.
+std::string buildingPbstream() {
+  if (!g_dir.empty()) return g_dir + "/building.pbstream";
+  const std::string path = "/tmp/graph_localizer_node_test_building_" + std::to_string(::getpid()) + ".pbstream";
+  if (!fs::exists(path))
+    ogm2pgbm::writePbstream(ogm2pgbm::Ogm2PgbmPipeline(ogm2pgbm::Ogm2PgbmOptions{}).run(graph_localizer::test::building()).map, path);
+  return path;
+}
+
+// Scans whose angle_increment is impossible (NaN, 0, or 1081 beams over 810 degrees) are to be skipped with a
+// warning naming the problem, as GMCL does, and must not move the tracked pose. DISABLED: the nodelet does not check
+// angle_increment yet (no warning; 0 and 810 degrees move the pose by 2 and 5 cm; NaN makes Ceres log "Residuals or
+// Jacobian values evaluating to Inf or NaN"). Enable it with that check (issue 8).
+TEST(GraphLocalizerNode, DISABLED_AWrongAngleIncrementIsSkippedWithAWarning) {
+  StandingRobot robot("bad4", graph_localizer::Pose2(4.0, 3.0, 0.3), 1900000000.0);
+  ASSERT_TRUE(robot.start(buildingPbstream()));
+  robot.steps(40, robot.good());
+  ASSERT_LT(robot.lastError(), 0.05) << "not tracking before the bad scans";
+  sensor_msgs::LaserScan nan_increment = robot.good(), zero_increment = robot.good(), wide = robot.good();
+  nan_increment.angle_increment = std::numeric_limits<float>::quiet_NaN();
+  zero_increment.angle_increment = 0.0f;
+  wide.angle_increment *= 3.0f;
+  for (const auto* scan : {&nan_increment, &zero_increment, &wide}) {
+    robot.steps(20, *scan);
+    robot.steps(5, robot.good());
+  }
+  EXPECT_TRUE(robot.warned("angle_increment")) << "no warning naming the angle_increment";
+  EXPECT_TRUE(robot.allPosesFinite());
+  EXPECT_LT(robot.lastError(), 0.05) << "the bad scans moved the pose";
+  EXPECT_EQ(robot.lastState(), LocalizationStatus::TRACKING);
+}
+
+// Scans with negative ranges only are skipped with a warning; the laser's beam count changes (a driver set to half
+// the resolution and back) without losing the pose; the odometry jumps (a glitch or a reset of the odometry frame
+// while the robot stands still): from lost_timeout (2 s) + 2 s on, the localizer is back on the true pose or reports
+// LOST (it does not keep publishing the jumped pose as tracked), and it is back on the true pose within 20 s.
+TEST(GraphLocalizerNode, NegativeRangesBeamCountChangesAndOdometryJumpsAreSurvived) {
+  StandingRobot robot("bad5", graph_localizer::Pose2(4.0, 3.0, 0.3), 2000000000.0);
+  ASSERT_TRUE(robot.start(buildingPbstream()));
+  robot.steps(40, robot.good());
+  ASSERT_LT(robot.lastError(), 0.05) << "not tracking at the start";
+
+  sensor_msgs::LaserScan negative = robot.good();
+  std::fill(negative.ranges.begin(), negative.ranges.end(), -1.0f);
+  const size_t before = robot.numPoses();
+  robot.steps(10, negative);
+  EXPECT_TRUE(robot.warned("has no valid return"));
+  EXPECT_EQ(robot.numPoses(), before) << "a pose from scans with negative ranges only";
+
+  sensor_msgs::LaserScan half = robot.good();
+  half.ranges.clear();
+  for (size_t i = 0; i < robot.good().ranges.size(); i += 2) half.ranges.push_back(robot.good().ranges[i]);
+  half.angle_increment *= 2.0f;
+  robot.steps(40, half);
+  EXPECT_LT(robot.lastError(), 0.05) << "after 1081 -> 541 beams";
+  robot.steps(40, robot.good());
+  EXPECT_LT(robot.lastError(), 0.05) << "after 541 -> 1081 beams";
+
+  // 0.5 m and 0.25 rad about the odometry origin in one step: the robot (4 m from it) seems to move about 1.5 m.
+  robot.odom_offset = graph_localizer::Pose2(0.4, -0.3, 0.25);
+  std::vector<std::pair<double, uint8_t>> seconds;  // (error, state) after each second of scans
+  for (int second = 0; second < 20 && (seconds.empty() || seconds.back().first > 0.05); ++second) {
+    robot.steps(40, robot.good());
+    seconds.emplace_back(robot.lastError(), robot.lastState());
+    std::printf("  %d s after the odometry jump: error %.3f, state %d\n", second + 1, seconds.back().first,
+                seconds.back().second);
+  }
+  for (size_t k = 3; k < seconds.size(); ++k)
+    EXPECT_TRUE(seconds[k].first < 0.05 || seconds[k].second == LocalizationStatus::LOST)
+        << k + 1 << " s after the jump: tracking " << seconds[k].first << " off";
+  EXPECT_LT(seconds.back().first, 0.05) << "not back on the true pose 20 s after the odometry jump";
+  EXPECT_TRUE(robot.allPosesFinite());
+  EXPECT_EQ(robot.lastState(), LocalizationStatus::TRACKING);
+}
+
 int main(int argc, char** argv) {
   testing::InitGoogleTest(&argc, argv);
   ros::init(argc, argv, "test_graph_localizer_node");
