@@ -606,13 +606,19 @@ class StandingRobot {
   std::vector<uint8_t> states_;
 };
 
-// The building's pbstream: the fixture's, or one written here when this test runs alone.
+// The building's pbstream: the fixture's, or one written here (removed at exit) when this test runs alone.
 std::string buildingPbstream() {
   if (!g_dir.empty()) return g_dir + "/building.pbstream";
-  const std::string path = "/tmp/graph_localizer_node_test_building_" + std::to_string(::getpid()) + ".pbstream";
-  if (!fs::exists(path))
-    ogm2pgbm::writePbstream(ogm2pgbm::Ogm2PgbmPipeline(ogm2pgbm::Ogm2PgbmOptions{}).run(graph_localizer::test::building()).map, path);
-  return path;
+  struct Own {
+    std::string path = "/tmp/graph_localizer_node_test_building_" + std::to_string(::getpid()) + ".pbstream";
+    Own() {
+      ogm2pgbm::writePbstream(ogm2pgbm::Ogm2PgbmPipeline(ogm2pgbm::Ogm2PgbmOptions{}).run(graph_localizer::test::building()).map,
+                              path);
+    }
+    ~Own() { std::remove(path.c_str()); }
+  };
+  static const Own own;
+  return own.path;
 }
 
 // Scans whose angle_increment is impossible (NaN, 0, or 1081 beams over 810 degrees) are to be skipped with a
