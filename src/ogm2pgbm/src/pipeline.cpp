@@ -140,7 +140,9 @@ Ogm2PgbmResult Ogm2PgbmPipeline::run(const bim_map_server::OccupancyMap& map) co
   {
     const double cell = 0.9 * options_.waypoints.spacing;
     std::unordered_map<int64_t, std::vector<size_t>> grid;  // hash cell -> node positions
-    auto key = [](int64_t gx, int64_t gy) { return (gx << 32) ^ (gy & 0xffffffff); };
+    auto key = [](int64_t gx, int64_t gy) {  // shifted unsigned: a negative cell index shifted is UB before C++20
+      return static_cast<int64_t>((static_cast<uint64_t>(gx) << 32) ^ (static_cast<uint64_t>(gy) & 0xffffffffu));
+    };
     size_t seg = 0;
     for (size_t i = 0; i < r.poses.size(); ++i) {
       const bool segment_start = seg < r.segment_starts.size() && r.segment_starts[seg] == i;
