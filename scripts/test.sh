@@ -1,5 +1,6 @@
 #!/usr/bin/env bash
-# The test command: installs what is missing, builds, runs every test (C++ gtest, rostest, pytest)
+# The test command: installs what is missing, builds, runs every test (C++ gtest, rostest, pytest, fuzzing,
+# the gtests under sanitizers)
 # and exits non-zero on any failure. JUnit results end up in build/<pkg>/test_results/.
 set -eo pipefail
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
@@ -15,6 +16,12 @@ status=0
 colcon test --base-paths src --return-code-on-test-failure \
   --event-handlers console_cohesion+ "$@" || status=$?
 colcon test-result --test-result-base build --verbose || status=$?
+# Fuzzing (libFuzzer, 60 s per target from the committed seeds) and the gtests under ASan + UBSan, each in
+# its own build folders (build_fuzz/, build_asan/ install_asan/).
+printf '\033[1;34m[test]\033[0m fuzzing\n'
+"$ROOT/scripts/fuzz.sh" 60 || status=$?
+printf '\033[1;34m[test]\033[0m sanitizers\n'
+"$ROOT/scripts/sanitize.sh" || status=$?
 # The scenario bench (bench/, not a colcon package): generator, simulator, metrics, one end-to-end run.
 printf '\033[1;34m[test]\033[0m bench tests\n'
 mkdir -p build/bench

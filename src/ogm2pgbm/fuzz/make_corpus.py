@@ -4,6 +4,13 @@
     make_corpus.py OURS.pbstream [OURS2.pbstream ...] --cartographer REAL.pbstream --out DIR
 
 Each of our (small) files becomes two seeds: as is (mode byte 0) and as inflated records (mode byte 1).
+The committed seeds were made from two tiny maps of a 2 x 1.5 m room (44 x 32 cells at 0.05 m, one wall stub):
+
+    ogm2pgbm tiny.yaml -o tiny.pbstream --beams 24 --spacing 0.5 --scans-per-submap 2 --range-max 4 --no-preview
+    ogm2pgbm tiny.yaml -o tiny_four_submaps.pbstream --beams 16 --spacing 0.3 --scans-per-submap 1 --range-max 3 --no-preview
+    make_corpus.py tiny.pbstream tiny_four_submaps.pbstream \
+        --cartographer ../shared/data/pbstream/ogm2pgbm_empty_office.pbstream --out src/ogm2pgbm/fuzz/corpus
+
 From the real Cartographer file only a few small records are taken (its builder options, a node, odometry
 and trajectory data), appended to the first of our files, so the seeds carry Cartographer-written messages
 without its 3 MB.
