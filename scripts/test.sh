@@ -17,7 +17,7 @@ colcon test --base-paths src --return-code-on-test-failure \
   --event-handlers console_cohesion+ "$@" || status=$?
 colcon test-result --test-result-base build --verbose || status=$?
 # Fuzzing (libFuzzer, 60 s per target from the committed seeds) and the gtests under ASan + UBSan, each in
-# its own build folders (build_fuzz/, build_asan/ install_asan/).
+# its own build folder (build_fuzz/, build_asan/).
 printf '\033[1;34m[test]\033[0m fuzzing\n'
 "$ROOT/scripts/fuzz.sh" 60 || status=$?
 printf '\033[1;34m[test]\033[0m sanitizers\n'
