@@ -15,6 +15,7 @@ cd "$ROOT"
 SECONDS_PER_TARGET=60
 if [[ $# -gt 0 && "$1" =~ ^[0-9]+$ ]]; then SECONDS_PER_TARGET="$1"; shift; fi
 OUT="$ROOT/build_fuzz"
+mkdir -p "$OUT"
 
 declare -A PACKAGE_OF
 for src in src/*/fuzz/fuzz_*.cpp; do
