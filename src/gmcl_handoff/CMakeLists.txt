@@ -10,9 +10,9 @@ add_compile_options(-Wall -Wextra)
 file(MAKE_DIRECTORY ${CMAKE_BINARY_DIR}/devel/lib/python3/dist-packages)
 
 find_package(catkin REQUIRED COMPONENTS bim_map_server ogm2pgbm graph_localizer roscpp nodelet pluginlib tf2
-  tf2_ros tf2_geometry_msgs nav_msgs sensor_msgs geometry_msgs visualization_msgs std_srvs rosbag)
+  tf2_ros tf2_geometry_msgs tf2_msgs nav_msgs sensor_msgs geometry_msgs visualization_msgs std_srvs rosbag)
 find_package(MRPT 2.5 REQUIRED COMPONENTS maps slam ros1bridge)
-find_package(OpenCV 4 REQUIRED COMPONENTS core)  # ogm2pgbm's planner types, used by the simulation
+find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc)  # the beam model's distance field; ogm2pgbm's planner types (simulation)
 
 # The neighbours' catkin variables also carry their ROS dependencies; the core takes only their ROS-free
 # libraries (bim_map_server_core: the map type; ogm2pgbm_core: the ray caster, planner, odometry model).
@@ -44,7 +44,9 @@ catkin_package(
 
 # ROS-free core: the filter (on MRPT), the energy map, the hand-off monitor.
 add_library(gmcl_handoff_core
+  src/config_reader.cpp
   src/range_scan.cpp
+  src/beam_caster.cpp
   src/energy_map.cpp
   src/random_injection.cpp
   src/intelligent_filter.cpp
@@ -52,7 +54,7 @@ add_library(gmcl_handoff_core
   src/handoff_monitor.cpp
 )
 target_include_directories(gmcl_handoff_core PUBLIC include ${bim_map_server_INCLUDE_DIRS} ${ogm2pgbm_INCLUDE_DIRS})
-target_link_libraries(gmcl_handoff_core PUBLIC mrpt::maps mrpt::slam ${NEIGHBOUR_CORE_LIBRARIES})
+target_link_libraries(gmcl_handoff_core PUBLIC mrpt::maps mrpt::slam ${NEIGHBOUR_CORE_LIBRARIES} ${OpenCV_LIBS})
 set_target_properties(gmcl_handoff_core PROPERTIES POSITION_INDEPENDENT_CODE ON)
 
 # Synthetic runs (tests, benchmark, test bags); ROS-free, not exported.
@@ -71,7 +73,13 @@ add_executable(gmcl_benchmark src/tools/gmcl_benchmark.cpp)
 target_link_libraries(gmcl_benchmark gmcl_handoff_sim)
 target_compile_definitions(gmcl_benchmark PRIVATE GMCL_SHARED_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/../../../shared/data")
 
-install(TARGETS gmcl_benchmark RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
+# Offline replay of a bag through the filter core against its ground truth (tracking RMSE, global
+# localization over many seeds).
+add_executable(gmcl_replay src/tools/gmcl_replay.cpp)
+target_include_directories(gmcl_replay PRIVATE ${catkin_INCLUDE_DIRS})
+target_link_libraries(gmcl_replay gmcl_handoff_core ${catkin_LIBRARIES})
+
+install(TARGETS gmcl_benchmark gmcl_replay RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
 install(TARGETS gmcl_handoff_core gmcl_handoff_nodelet
   ARCHIVE DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
   LIBRARY DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
@@ -82,13 +90,16 @@ install(FILES nodelet_plugins.xml DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION
 install(DIRECTORY launch rviz DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})
 
 if(CATKIN_ENABLE_TESTING)
-  set(GMCL_TEST_DEFINITIONS SHARED_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/../../../shared/data")
+  set(GMCL_TEST_DEFINITIONS SHARED_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/../../../shared/data"
+    WORKSPACE_MAPS_DIR="${CMAKE_CURRENT_SOURCE_DIR}/../../maps" TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/test/data")
   catkin_add_gtest(test_gmcl_core
     test/test_range_scan.cpp
     test/test_energy_map.cpp
     test/test_intelligent_filter.cpp
     test/test_random_injection.cpp
-    test/test_handoff_monitor.cpp)
+    test/test_handoff_monitor.cpp
+    test/test_beam_caster.cpp
+    test/test_config_reader.cpp)
   target_link_libraries(test_gmcl_core gmcl_handoff_sim gtest_main)
   target_compile_definitions(test_gmcl_core PRIVATE ${GMCL_TEST_DEFINITIONS})
 

@@ -96,9 +96,13 @@ void GmclFilter::setMap(const bim_map_server::OccupancyMap& map) {
     throw std::invalid_argument("the map's origin is rotated (yaw != 0), which MRPT's grid does not support");
   auto grid = std::make_shared<mrpt::maps::COccupancyGridMap2D>();
   const double res = map.resolution;
-  // Half a cell short of the far edge, so float rounding cannot add a row or column.
-  grid->setSize(map.origin_x, map.origin_x + (map.width - 0.5) * res, map.origin_y,
-                map.origin_y + (map.height - 0.5) * res, res, 0.5f);
+  // MRPT rounds both edges to multiples of the resolution; the far edge is tried exact and half a cell short,
+  // whichever float rounding turns into the map's size.
+  for (double short_by : {0.0, 0.5, 0.25}) {
+    grid->setSize(map.origin_x, map.origin_x + (map.width - short_by) * res, map.origin_y,
+                  map.origin_y + (map.height - short_by) * res, res, 0.5f);
+    if (static_cast<int>(grid->getSizeX()) == map.width && static_cast<int>(grid->getSizeY()) == map.height) break;
+  }
   if (static_cast<int>(grid->getSizeX()) != map.width || static_cast<int>(grid->getSizeY()) != map.height)
     throw std::invalid_argument("MRPT made a " + std::to_string(grid->getSizeX()) + " x " +
                                 std::to_string(grid->getSizeY()) + " grid of a " + std::to_string(map.width) + " x " +
@@ -123,6 +127,7 @@ void GmclFilter::setMap(const bim_map_server::OccupancyMap& map) {
   particles_->options.metricMap = grid_;
   map_ = map;
   caster_ = std::make_unique<ogm2pgbm::RayCaster>(map_);
+  beam_caster_ = std::make_unique<BeamCaster>(map_);
   energy_.reset();
   last_ser_ = {};
   last_ser_stamp_ = -1.0;
@@ -246,9 +251,68 @@ std::vector<TPose2D> GmclFilter::drawGlobalPoses(size_t n, const RangeScan& scan
   return out;
 }
 
+void GmclFilter::prepareBeams(const mrpt::obs::CObservation2DRangeScan& obs) {
+  beams_.clear();
+  const size_t m = obs.getScanSize();
+  const double yaw = obs.sensorPose.yaw();
+  mount_ = TPose2D(obs.sensorPose.x(), obs.sensorPose.y(), 0.0);
+  // MRPT's layout: m beams spread evenly over the aperture, centred on the sensor's heading.
+  const double step = m > 1 ? obs.aperture / static_cast<double>(m - 1) : 0.0;
+  for (size_t k = 0; k < m; ++k) {
+    if (!obs.getScanRangeValidity(k)) continue;
+    const double a = obs.rightToLeft ? -0.5 * obs.aperture + step * k : 0.5 * obs.aperture - step * k;
+    beams_.push_back({std::cos(yaw + a), std::sin(yaw + a), static_cast<double>(obs.getScanRange(k)), 0.0, 0.0});
+  }
+  beam_range_max_ = obs.maxRange;
+  // The parts of each beam's likelihood that do not depend on the pose.
+  p_rand_ = config_.laser_z_rand / std::max(1e-3, beam_range_max_);
+  log_rand_ = std::log(p_rand_);
+  const double lambda = config_.laser_lambda_short;
+  for (Beam2D& b : beams_) {
+    b.p_short = p_rand_ + config_.laser_z_short * lambda * std::exp(-lambda * b.range);
+    b.log_short = std::log(b.p_short);
+  }
+}
+
+double GmclFilter::beamLogLikelihood(const TPose2D& pose) const {
+  const double c = std::cos(pose.phi), s = std::sin(pose.phi);
+  const double lx = pose.x + c * mount_.x - s * mount_.y, ly = pose.y + s * mount_.x + c * mount_.y;
+  const double sigma = config_.laser_sigma_hit, inv_sigma = 1.0 / sigma;
+  double sum = 0.0;
+  for (const Beam2D& b : beams_) {
+    // Only the stretch up to just past the return matters: a wall further away makes the return short.
+    const double reach = std::min(b.range + 3.0 * sigma, beam_range_max_);
+    const auto ray = beam_caster_->cast(lx, ly, c * b.cos_a - s * b.sin_a, s * b.cos_a + c * b.sin_a, reach);
+    if (!ray.hit()) {
+      sum += b.log_short;  // no wall before the return (or the beam left the known map): an unmapped obstacle
+      continue;
+    }
+    const double z = (b.range - ray.range) * inv_sigma;
+    if (std::abs(z) >= 5.0) {
+      sum += b.range < ray.range ? b.log_short : log_rand_;  // far short of the wall, or through it
+      continue;
+    }
+    sum += std::log((b.range < ray.range ? b.p_short : p_rand_) + config_.laser_z_hit * std::exp(-0.5 * z * z));
+  }
+  return sum;
+}
+
+double GmclFilter::scanLogLikelihood(const RangeScan& scan, const TPose2D& pose) {
+  const double none = -std::numeric_limits<double>::infinity();
+  if (!grid_) return none;
+  const RangeLimits limits = effectiveLimits(scan, config_.laser_min_range, config_.laser_max_range);
+  if (!validateScan(scan, limits).empty()) return none;
+  const auto obs = toObservation(scan, limits, config_.laser_max_beams);
+  if (!obs || countHits(scan, limits) == 0) return none;
+  prepareBeams(*obs);
+  UpdateReport unused;
+  return logLikelihood(*obs, pose, &unused);
+}
+
 double GmclFilter::logLikelihood(const mrpt::obs::CObservation& obs, const TPose2D& pose,
                                  UpdateReport* report) const {
   ++report->likelihood_evaluations;
+  if (config_.laser_model_type == LaserModel::kBeam) return config_.laser_likelihood_power * beamLogLikelihood(pose);
   return config_.laser_likelihood_power * grid_->computeObservationLikelihood(obs, mrpt::poses::CPose3D(CPose2D(pose)));
 }
 
@@ -382,15 +446,17 @@ void GmclFilter::updateEstimate(const RangeScan& scan, const RangeLimits& limits
   const size_t n = scan.ranges.size();
   const size_t stride = std::max<size_t>(1, (n + config_.laser_max_beams - 1) / config_.laser_max_beams);
   const double tolerance = 2.0 * config_.laser_sigma_hit;
-  size_t used = 0, agree = 0;
+  size_t used = 0, agree = 0, through = 0;
   for (size_t i = 0; i < n; i += stride) {
     const float r = scan.ranges[i];
     if (classifyBeam(r, limits.min, limits.max) != Beam::kHit) continue;
     ++used;
     const auto ray = caster_->cast(laser.x, laser.y, laser.phi + scan.angle(i), limits.max);
     agree += ray.hit() && std::abs(ray.range - r) <= tolerance;
+    through += ray.hit() && r > ray.range + tolerance;
   }
   estimate_.match_score = used ? static_cast<double>(agree) / used : 0.0;
+  estimate_.consistency = used ? 1.0 - static_cast<double>(through) / used : 0.0;
 }
 
 UpdateReport GmclFilter::process(const TPose2D& odom, const RangeScan& scan, bool force) {
@@ -415,6 +481,7 @@ UpdateReport GmclFilter::process(const TPose2D& odom, const RangeScan& scan, boo
                      ") m (the rest NaN, Inf, negative or out of range)";
     return report;
   }
+  prepareBeams(*obs);
   try {
     if (config_.use_ser) ensureEnergyMap(scan, limits);  // built once, at the first scan of a map
     if (state_ == State::kSpreadPending) {

@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <limits>
+#include <random>
 
 #include "gmcl_handoff/gmcl_filter.h"
 #include "gmcl_handoff/simulation.h"
@@ -297,6 +298,57 @@ TEST_F(GmclFilterTest, RejectsUnusableMaps) {
   EXPECT_FALSE(f.hasMap());
   const sim::Run r = run(0, 1.0);
   EXPECT_EQ(f.process(odom(r.steps.front()), sim::toRangeScan(r, r.steps.front())).skipped, "no map yet");
+}
+
+// A BIM has no furniture. In the bench's furnished world of the FZK-Haus ground floor (S2, seed 1: cabinets,
+// beds and shelves hide about 60 % of the walls at laser height), the likelihood field prefers poses that lay
+// furniture faces onto the BIM's walls; the beam model, which explains short returns and penalizes returns
+// beyond a wall, keeps the true pose best far more often.
+TEST(LaserModel, BeamModelPrefersTheTruePoseInAFurnishedWorldMoreOftenThanTheLikelihoodField) {
+  const auto map = bim_map_server::loadMap(std::string(WORKSPACE_MAPS_DIR) + "/AC20-FZK-Haus/AC20-FZK-Haus_Erdgeschoss.yaml");
+  const auto world = bim_map_server::loadMap(std::string(TEST_DATA_DIR) + "/fzk_erdgeschoss_s2_world.yaml");
+  const ogm2pgbm::RayCaster world_caster(world);
+  const auto spec = test::ust10lx();
+  // Free poses of the world with 0.3 m clearance to everything in it.
+  auto clear = [&](double x, double y) {
+    for (double dx = -0.3; dx <= 0.31; dx += 0.05)
+      for (double dy = -0.3; dy <= 0.31; dy += 0.05) {
+        int cx, cy;
+        if (!world.worldToCell(x + dx, y + dy, &cx, &cy) || !world_caster.isFree(cx, cy)) return false;
+      }
+    return true;
+  };
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<double> ux(world.origin_x, world.origin_x + world.width * world.resolution),
+      uy(world.origin_y, world.origin_y + world.height * world.resolution), uyaw(-M_PI, M_PI);
+  GmclConfig beam, field;
+  beam.laser_model_type = LaserModel::kBeam;
+  field.laser_model_type = LaserModel::kLikelihoodField;
+  GmclFilter fb(beam), ff(field);
+  fb.setMap(map);
+  ff.setMap(map);
+  int poses = 0, best[2] = {0, 0};
+  while (poses < 40) {
+    const double x = ux(rng), y = uy(rng), yaw = uyaw(rng);
+    if (!clear(x, y)) continue;
+    ++poses;
+    const RangeScan scan = test::castScan(world_caster, x, y, yaw, spec);
+    GmclFilter* filters[2] = {&fb, &ff};
+    for (int k = 0; k < 2; ++k) {
+      const double at_truth = filters[k]->scanLogLikelihood(scan, TPose2D(x, y, yaw));
+      double elsewhere = -std::numeric_limits<double>::infinity();
+      for (double dx = -0.5; dx <= 0.51; dx += 0.1)
+        for (double dy = -0.5; dy <= 0.51; dy += 0.1)
+          for (double da : {-0.1, 0.0, 0.1}) {
+            if (std::hypot(dx, dy) < 0.15 && da == 0.0) continue;  // the truth's neighbourhood
+            elsewhere = std::max(elsewhere, filters[k]->scanLogLikelihood(scan, TPose2D(x + dx, y + dy, yaw + da)));
+          }
+      best[k] += at_truth > elsewhere;
+    }
+  }
+  std::printf("true pose best of a +-0.5 m, +-0.1 rad grid in %d poses: beam model %d, likelihood field %d\n", poses,
+              best[0], best[1]);
+  EXPECT_GE(best[0], best[1] + poses / 5);
 }
 
 }  // namespace

@@ -79,8 +79,9 @@ TEST(HandoffMonitor, WaitsUntilTheMapExplainsEnoughOfTheScan) {
   HandoffMonitor m = spreadMonitor(config());
   double t = 0;
   converge(m, &t);
-  EXPECT_FALSE(m.onEstimate(t += 0.2, cov(0.01), 0.5));  // converged, but in a look-alike room
-  EXPECT_TRUE(m.onEstimate(t += 0.2, cov(0.01), 0.9));
+  const double gate = config().min_match_score;
+  EXPECT_FALSE(m.onEstimate(t += 0.2, cov(0.01), gate - 0.05));  // converged, but in a look-alike room
+  EXPECT_TRUE(m.onEstimate(t += 0.2, cov(0.01), gate + 0.05));
 }
 
 TEST(HandoffMonitor, GoesDormantOnTrackingAndStopsPublishingTf) {

@@ -13,6 +13,14 @@ enum class OdomModel {
   kOmni,  // "omni": Gaussian on (x, y, yaw) of the increment (MRPT's Gaussian model)
 };
 
+// Laser observation model (AMCL's laser_model_type).
+enum class LaserModel {
+  kLikelihoodField,  // "likelihood_field": MRPT's likelihood field (Thrun): beam end points near a wall score
+  kBeam,             // "beam": ray cast per beam with AMCL's beam-model terms: a return short of the expected
+                     // wall (furniture, people) is explained by z_short, one far beyond it (through a wall) only
+                     // by z_rand. Robust where unmapped furniture hides the BIM's walls.
+};
+
 // GMCL's energy map: the map side of the similar energy regions (SER), built once per map.
 struct EnergyMapConfig {
   double cell_spacing = 0.2;   // energy_cell_spacing [m]: candidate laser positions on this lattice (GMCL: 0.2)
@@ -26,8 +34,10 @@ struct HandoffConfig {
   bool enabled = true;            // handoff: hand the converged pose to the graph localizer and go dormant
   double cov_threshold = 0.05;    // handoff_cov_threshold [m², m², rad²]: cov[0], cov[7], cov[35] all below it
   int min_updates = 5;            // handoff_min_updates: filter updates since the (re)initialization first
-  double min_match_score = 0.7;   // handoff_min_match_score: share of beams the map must explain at the pose
-                                  // (a look-alike room converges too, but explains fewer beams)
+  double min_match_score = 0.3;   // handoff_min_match_score: share of beams the map must explain at the pose
+                                  // (a look-alike room converges too, but explains fewer beams). Furniture a
+                                  // BIM does not have hides walls: at the true pose in a furnished room only
+                                  // 0.2-0.6 of the beams reach a mapped wall; the graph localizer confirms.
   double timeout = 5.0;           // handoff_timeout [s]: wait this long for graph_localizer TRACKING
   double retry_interval = 5.0;    // handoff_retry_interval [s]: after a timeout or rejection, wait before resending
 };
@@ -45,12 +55,16 @@ struct GmclConfig {
   double kld_bin_xy = 0.25;       // kld_bin_xy [m]: KLD histogram cell in x and y (AMCL: fixed 0.5)
   double kld_bin_yaw = 10.0 * M_PI / 180.0;  // kld_bin_yaw [rad]: KLD histogram cell in yaw (AMCL: 10 deg)
 
-  // --- Laser (MRPT likelihood field, lmLikelihoodField_Thrun) ---
+  // --- Laser (MRPT likelihood field, lmLikelihoodField_Thrun, or the ray-cast beam model) ---
+  LaserModel laser_model_type = LaserModel::kBeam;  // laser_model_type: "beam" or "likelihood_field"
   int laser_max_beams = 60;       // laser_max_beams: evenly spaced beams used per scan in the likelihood
   double laser_min_range = -1.0;  // laser_min_range [m]: <= 0 uses the scan's range_min
   double laser_max_range = -1.0;  // laser_max_range [m]: <= 0 uses the scan's range_max (also the energy's r_max)
   double laser_z_hit = 0.95;      // laser_z_hit: weight of the hit (Gaussian) part
   double laser_z_rand = 0.05;     // laser_z_rand: weight of the uniform random part
+  double laser_z_short = 0.5;     // laser_z_short: beam model: weight of the short-reading part (unmapped
+                                  // obstacles in front of the expected wall; high for a BIM-only map)
+  double laser_lambda_short = 0.5;  // laser_lambda_short [1/m]: beam model: decay of the short-reading part
   double laser_sigma_hit = 0.2;   // laser_sigma_hit [m]: std. dev. of the hit part
   double laser_likelihood_max_dist = 0.5;  // laser_likelihood_max_dist [m]: distance searched for the nearest wall
   double laser_likelihood_power = 0.2;     // laser_likelihood_power: scan log-likelihood multiplied by this

@@ -7,6 +7,7 @@
 #include <mrpt/math/CMatrixFixed.h>
 #include <mrpt/math/TPose2D.h>
 #include <mrpt/obs/CActionRobotMovement2D.h>
+#include <mrpt/obs/CObservation2DRangeScan.h>
 
 #include <memory>
 #include <random>
@@ -14,6 +15,7 @@
 #include <vector>
 
 #include "bim_map_server/occupancy_map.h"
+#include "gmcl_handoff/beam_caster.h"
 #include "gmcl_handoff/energy_map.h"
 #include "gmcl_handoff/gmcl_config.h"
 #include "gmcl_handoff/intelligent_filter.h"
@@ -38,6 +40,8 @@ struct GmclEstimate {
   mrpt::math::CMatrixDouble33 cov;    // x, y, yaw covariance of the particle set [m², m·rad, rad²]
   size_t particles = 0;
   double match_score = 0.0;           // share of the used beams whose range agrees with the map at `pose`
+  double consistency = 0.0;           // share of the used beams the map does not contradict at `pose`: not
+                                      // reaching beyond a wall (unmapped furniture only shortens returns)
 };
 
 // What one call of process() did.
@@ -90,6 +94,10 @@ class GmclFilter {
   // (request_nomotion_update).
   UpdateReport process(const mrpt::math::TPose2D& odom, const RangeScan& scan, bool force = false);
 
+  // The tempered log-likelihood of `scan` with base_link at `pose` under the configured laser model (what a
+  // particle there is weighted by); -inf without a map or a usable beam. For diagnostics and tests.
+  double scanLogLikelihood(const RangeScan& scan, const mrpt::math::TPose2D& pose);
+
   State state() const { return state_; }
   const GmclEstimate& estimate() const { return estimate_; }
   std::vector<mrpt::math::TPose2D> particlePoses() const;
@@ -109,6 +117,9 @@ class GmclFilter {
   bool spread(const RangeScan& scan, const RangeLimits& limits, UpdateReport* report);
   double logLikelihood(const mrpt::obs::CObservation& obs, const mrpt::math::TPose2D& pose,
                        UpdateReport* report) const;
+  // The beam model (LaserModel::kBeam) on the current scan's beams (prepareBeams), not yet tempered.
+  void prepareBeams(const mrpt::obs::CObservation2DRangeScan& obs);
+  double beamLogLikelihood(const mrpt::math::TPose2D& pose) const;
   void step(const mrpt::math::TPose2D& delta, const mrpt::obs::CObservation& obs, const RangeScan& scan,
             const RangeLimits& limits, UpdateReport* report);
   void updateEstimate(const RangeScan& scan, const RangeLimits& limits);
@@ -120,6 +131,7 @@ class GmclFilter {
   std::shared_ptr<mrpt::maps::COccupancyGridMap2D> grid_;
   bim_map_server::OccupancyMap map_;
   std::unique_ptr<ogm2pgbm::RayCaster> caster_;  // over map_
+  std::unique_ptr<BeamCaster> beam_caster_;      // over map_, for the beam model
   std::unique_ptr<EnergyMap> energy_;
   RandomInjection injection_;
   IntelligentFilter intelligent_;
@@ -134,6 +146,16 @@ class GmclFilter {
   SimilarEnergyRegion last_ser_;
   double last_ser_stamp_ = -1.0;
   double last_scan_energy_ = 0.0;
+  // The current scan's returns for the beam model.
+  struct Beam2D {
+    double cos_a, sin_a;  // direction in base_link
+    double range;
+    double p_short, log_short;  // z_rand / r_max + the short-reading part at this range, and its log
+  };
+  std::vector<Beam2D> beams_;
+  double p_rand_ = 0.0, log_rand_ = 0.0;  // z_rand / r_max and its log
+  mrpt::math::TPose2D mount_;  // the laser's position in base_link (its yaw is folded into the angles)
+  double beam_range_max_ = 10.0;
 };
 
 }  // namespace gmcl_handoff

@@ -1,0 +1,338 @@
+// gmcl_replay: runs the GMCL filter core on a recorded bag (a bench sequence or a robot's bag), faster than
+// real time and without ROS nodes, against the bag's ground truth: tracking RMSE from the true start pose,
+// or global-localization convergence over many seeds. The same filter and parameters as the nodelet
+// (parameter names as in README.md, given as name=value).
+//
+//   gmcl_replay --bag S2-1.bag --map design/STOREY.yaml [--global] [--runs N] [--seed S]
+//               [--set name=value ...] [--csv errors.csv]
+#include <geometry_msgs/PoseStamped.h>
+#include <nav_msgs/Odometry.h>
+#include <rosbag/bag.h>
+#include <rosbag/view.h>
+#include <sensor_msgs/LaserScan.h>
+#include <tf2/LinearMath/Matrix3x3.h>
+#include <tf2/LinearMath/Quaternion.h>
+#include <tf2_msgs/TFMessage.h>
+
+#include <mrpt/math/wrap2pi.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <map>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "bim_map_server/map_io.h"
+#include "gmcl_handoff/config_reader.h"
+#include "gmcl_handoff/gmcl_filter.h"
+#include "gmcl_handoff/handoff_monitor.h"
+
+namespace {
+
+using mrpt::math::TPose2D;
+using gmcl_handoff::GmclConfig;
+
+struct Stamped {
+  double t;
+  TPose2D pose;
+};
+
+double yawOf(const geometry_msgs::Quaternion& q) {
+  double r, p, y;
+  tf2::Matrix3x3(tf2::Quaternion(q.x, q.y, q.z, q.w)).getRPY(r, p, y);
+  return y;
+}
+
+// Linear interpolation in a time-sorted series; false outside it.
+bool interpolate(const std::vector<Stamped>& s, double t, TPose2D* out) {
+  if (s.empty() || t < s.front().t || t > s.back().t) return false;
+  auto it = std::lower_bound(s.begin(), s.end(), t, [](const Stamped& a, double v) { return a.t < v; });
+  if (it == s.begin()) return *out = it->pose, true;
+  const Stamped& b = *it;
+  const Stamped& a = *(it - 1);
+  const double u = b.t > a.t ? (t - a.t) / (b.t - a.t) : 0.0;
+  out->x = a.pose.x + u * (b.pose.x - a.pose.x);
+  out->y = a.pose.y + u * (b.pose.y - a.pose.y);
+  out->phi = mrpt::math::wrapToPi(a.pose.phi + u * mrpt::math::wrapToPi(b.pose.phi - a.pose.phi));
+  return true;
+}
+
+struct Recording {
+  std::vector<sensor_msgs::LaserScan> scans;
+  std::vector<Stamped> odom, truth;
+  std::map<std::string, TPose2D> mounts;  // laser frame -> pose in base_link (tf_static)
+  std::string base_frame = "base_link";
+};
+
+Recording readBag(const std::string& path, const std::string& scan_topic, const std::string& odom_topic,
+                  const std::string& truth_topic) {
+  Recording r;
+  rosbag::Bag bag;
+  bag.open(path, rosbag::bagmode::Read);  // throws rosbag::BagException naming the problem
+  rosbag::View view(bag);
+  for (const rosbag::MessageInstance& m : view) {
+    const std::string& topic = m.getTopic();
+    if (topic == scan_topic) {
+      if (auto s = m.instantiate<sensor_msgs::LaserScan>()) r.scans.push_back(*s);
+    } else if (topic == odom_topic) {
+      if (auto o = m.instantiate<nav_msgs::Odometry>()) {
+        const auto& p = o->pose.pose;
+        r.odom.push_back({o->header.stamp.toSec(), TPose2D(p.position.x, p.position.y, yawOf(p.orientation))});
+        r.base_frame = o->child_frame_id.empty() ? r.base_frame : o->child_frame_id;
+      }
+    } else if (topic == truth_topic) {
+      if (auto g = m.instantiate<geometry_msgs::PoseStamped>()) {
+        const auto& p = g->pose;
+        r.truth.push_back({g->header.stamp.toSec(), TPose2D(p.position.x, p.position.y, yawOf(p.orientation))});
+      }
+    } else if (topic == "/tf_static") {
+      if (auto tf = m.instantiate<tf2_msgs::TFMessage>())
+        for (const auto& t : tf->transforms)
+          r.mounts[t.child_frame_id] = TPose2D(t.transform.translation.x, t.transform.translation.y,
+                                               yawOf(t.transform.rotation));
+    }
+  }
+  auto by_time = [](const Stamped& a, const Stamped& b) { return a.t < b.t; };
+  std::stable_sort(r.odom.begin(), r.odom.end(), by_time);
+  std::stable_sort(r.truth.begin(), r.truth.end(), by_time);
+  if (r.scans.empty()) throw std::runtime_error(path + ": no sensor_msgs/LaserScan on " + scan_topic);
+  if (r.odom.size() < 2) throw std::runtime_error(path + ": no nav_msgs/Odometry on " + odom_topic);
+  if (r.truth.size() < 2) throw std::runtime_error(path + ": no geometry_msgs/PoseStamped on " + truth_topic);
+  return r;
+}
+
+struct RunResult {
+  std::vector<double> t, err_trans, err_rot, score, consistency, cov_xx, cov_yy, cov_aa;  // per filter update
+  double handoff_time = -1.0;                 // s after the first scan; < 0: never
+  double handoff_error = 0.0;                 // m
+  int handoffs = 0;
+  double cpu_seconds = 0.0;
+  size_t updates = 0;
+  double particles = 0.0;  // summed over updates
+};
+
+RunResult run(const Recording& rec, const bim_map_server::OccupancyMap& map, GmclConfig config, bool global,
+              const TPose2D& start) {
+  gmcl_handoff::GmclFilter filter(config);
+  filter.setMap(map);
+  gmcl_handoff::HandoffMonitor monitor(config.handoff);
+  if (global) {
+    filter.requestGlobalLocalization();
+  } else {
+    mrpt::math::CMatrixDouble33 cov;
+    cov.setZero();
+    cov(0, 0) = config.initial_cov_xx, cov(1, 1) = config.initial_cov_yy, cov(2, 2) = config.initial_cov_aa;
+    filter.initializeAround(start, cov);
+    monitor.onFilterReset();
+  }
+  RunResult out;
+  const double t0 = rec.scans.front().header.stamp.toSec();
+  for (const auto& msg : rec.scans) {
+    const double t = msg.header.stamp.toSec();
+    TPose2D odom, truth;
+    if (!interpolate(rec.odom, t, &odom) || !interpolate(rec.truth, t, &truth)) continue;
+    auto mount = rec.mounts.find(msg.header.frame_id);
+    gmcl_handoff::RangeScan scan;
+    scan.stamp = t;
+    scan.angle_min = msg.angle_min;
+    scan.angle_increment = msg.angle_increment;
+    scan.range_min = msg.range_min;
+    scan.range_max = msg.range_max;
+    scan.ranges = msg.ranges;
+    scan.laser_pose = mount == rec.mounts.end() ? TPose2D() : mount->second;
+    const auto rep = filter.process(odom, scan);
+    out.cpu_seconds += rep.seconds;
+    if (!rep.updated) continue;
+    ++out.updates;
+    out.particles += filter.estimate().particles;
+    if (rep.spread) monitor.onFilterReset();
+    const auto& e = filter.estimate();
+    const double et = std::hypot(e.pose.x - truth.x, e.pose.y - truth.y);
+    out.t.push_back(t - t0);
+    out.err_trans.push_back(et);
+    out.err_rot.push_back(std::abs(mrpt::math::wrapToPi(e.pose.phi - truth.phi)));
+    out.score.push_back(e.match_score);
+    out.consistency.push_back(e.consistency);
+    out.cov_xx.push_back(e.cov(0, 0)), out.cov_yy.push_back(e.cov(1, 1)), out.cov_aa.push_back(e.cov(2, 2));
+    if (monitor.onEstimate(t, e.cov, e.match_score)) {
+      if (out.handoffs++ == 0) out.handoff_time = t - t0, out.handoff_error = et;
+    }
+    monitor.onTime(t);
+  }
+  return out;
+}
+
+// The bench's convergence (bench/scenario_bench/metrics.py): the first update from which the error stays
+// below 0.5 m for 2 s.
+double convergenceTime(const RunResult& r) {
+  const size_t n = r.t.size();
+  double next_bad = INFINITY;
+  double tc = -1.0;
+  for (size_t k = n; k-- > 0;) {
+    if (r.err_trans[k] >= 0.5) next_bad = r.t[k];
+    else if (next_bad > r.t[k] + 2.0 && r.t.back() >= r.t[k] + 2.0) tc = r.t[k];
+  }
+  return tc;
+}
+
+double percentile(std::vector<double> v, double q) {
+  if (v.empty()) return NAN;
+  std::sort(v.begin(), v.end());
+  const double pos = q * (v.size() - 1);
+  const size_t i = static_cast<size_t>(pos);
+  return i + 1 < v.size() ? v[i] + (pos - i) * (v[i + 1] - v[i]) : v[i];
+}
+
+double rms(const std::vector<double>& v, size_t from = 0) {
+  double s = 0.0;
+  size_t n = 0;
+  for (size_t i = from; i < v.size(); ++i) s += v[i] * v[i], ++n;
+  return n ? std::sqrt(s / n) : NAN;
+}
+
+int usage(const char* why) {
+  std::fprintf(stderr,
+               "%s\nusage: gmcl_replay --bag BAG --map MAP.yaml [--global] [--runs N] [--seed S]\n"
+               "                   [--set name=value ...] [--csv FILE] [--scan /scan] [--odom /odom]\n"
+               "                   [--truth /ground_truth]\n"
+               "  Tracking (default): starts at the bag's first true pose; prints RMSE per run.\n"
+               "  --global: global localization; prints success, convergence and hand-off times.\n"
+               "  --set: any GMCL parameter of README.md (e.g. --set use_ser=false --set max_particles=3000).\n",
+               why);
+  return 2;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  std::string bag_path, map_path, csv_path, scan_topic = "/scan", odom_topic = "/odom", truth_topic = "/ground_truth";
+  bool global = false;
+  int runs = 1;
+  unsigned seed = 1;
+  std::map<std::string, std::string> sets;
+  for (int i = 1; i < argc; ++i) {
+    const std::string a = argv[i];
+    auto value = [&]() -> std::string {
+      if (i + 1 >= argc) throw std::invalid_argument(a + " needs a value");
+      return argv[++i];
+    };
+    try {
+      if (a == "--bag") bag_path = value();
+      else if (a == "--map") map_path = value();
+      else if (a == "--global") global = true;
+      else if (a == "--runs") runs = std::stoi(value());
+      else if (a == "--seed") seed = static_cast<unsigned>(std::stoul(value()));
+      else if (a == "--csv") csv_path = value();
+      else if (a == "--scan") scan_topic = value();
+      else if (a == "--odom") odom_topic = value();
+      else if (a == "--truth") truth_topic = value();
+      else if (a == "--set") {
+        const std::string kv = value();
+        const size_t eq = kv.find('=');
+        if (eq == std::string::npos || eq == 0) return usage(("--set " + kv + ": expected name=value").c_str());
+        sets[kv.substr(0, eq)] = kv.substr(eq + 1);
+      } else if (a == "-h" || a == "--help") return usage("");
+      else return usage(("unknown argument " + a).c_str());
+    } catch (const std::exception& e) {
+      return usage(e.what());
+    }
+  }
+  if (bag_path.empty() || map_path.empty()) return usage("--bag and --map are required");
+  if (runs < 1) return usage("--runs must be at least 1");
+
+  GmclConfig base;
+  base.handoff.enabled = true;
+  bool bad = false;
+  gmcl_handoff::KeyValueSource source(sets, [&](const std::string& m) {
+    std::fprintf(stderr, "gmcl_replay: %s\n", m.c_str());
+    bad = true;
+  });
+  gmcl_handoff::readGmclConfig(source, &base, [&](const std::string& m) {
+    std::fprintf(stderr, "gmcl_replay: %s\n", m.c_str());
+    bad = true;
+  });
+  for (const auto& name : source.unused()) {
+    std::fprintf(stderr, "gmcl_replay: --set %s: no such GMCL parameter\n", name.c_str());
+    bad = true;
+  }
+  if (bad) return 2;
+
+  Recording rec;
+  bim_map_server::OccupancyMap map;
+  try {
+    map = bim_map_server::loadMap(map_path);
+    rec = readBag(bag_path, scan_topic, odom_topic, truth_topic);
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "gmcl_replay: %s\n", e.what());
+    return 1;
+  }
+  TPose2D start;
+  if (!interpolate(rec.truth, rec.scans.front().header.stamp.toSec(), &start)) start = rec.truth.front().pose;
+  const double duration = rec.scans.back().header.stamp.toSec() - rec.scans.front().header.stamp.toSec();
+  std::printf("bag %s: %zu scans over %.1f s; map %s; %s, %d run(s) from seed %u\n", bag_path.c_str(),
+              rec.scans.size(), duration, map_path.c_str(), global ? "global localization" : "tracking", runs, seed);
+
+  std::ofstream csv;
+  if (!csv_path.empty()) {
+    csv.open(csv_path);
+    if (!csv) {
+      std::fprintf(stderr, "gmcl_replay: cannot write %s\n", csv_path.c_str());
+      return 1;
+    }
+    csv << "run,t,err_trans_m,err_rot_deg,match_score,consistency,cov_xx,cov_yy,cov_aa\n";
+  }
+  std::vector<double> conv_times, handoff_times, rmse_t, rmse_r, cpu_per_update;
+  int successes = 0, wrong_handoffs = 0;
+  for (int k = 0; k < runs; ++k) {
+    GmclConfig c = base;
+    c.seed = seed + k;
+    const auto wall0 = std::chrono::steady_clock::now();
+    const RunResult r = run(rec, map, c, global, start);
+    const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
+    for (size_t i = 0; i < r.t.size() && csv; ++i)
+      csv << k << ',' << r.t[i] << ',' << r.err_trans[i] << ',' << r.err_rot[i] * 180.0 / M_PI << ',' << r.score[i] << ',' << r.consistency[i] << ','
+          << r.cov_xx[i] << ',' << r.cov_yy[i] << ',' << r.cov_aa[i] << '\n';
+    if (r.updates) cpu_per_update.push_back(r.cpu_seconds / r.updates);
+    const double tc = global ? convergenceTime(r) : 0.0;
+    const bool ok = global ? (tc >= 0.0 && tc <= 0.95 * duration) : true;
+    size_t from = 0;
+    if (global && ok)
+      while (from < r.t.size() && r.t[from] < tc) ++from;
+    const double et = rms(r.err_trans, from), er = rms(r.err_rot, from) * 180.0 / M_PI;
+    double worst = 0.0;
+    for (size_t i = from; i < r.err_trans.size(); ++i) worst = std::max(worst, r.err_trans[i]);
+    if (r.handoffs && r.handoff_error > 0.5) ++wrong_handoffs;
+    if (ok) {
+      ++successes;
+      rmse_t.push_back(et), rmse_r.push_back(er);
+      if (global) conv_times.push_back(tc);
+    }
+    if (r.handoff_time >= 0.0) handoff_times.push_back(r.handoff_time);
+    if (global)
+      std::printf("run %2d (seed %u): %s%s, hand-off %s (%.2f m off, %d sent), then RMSE %.2f cm / %.2f deg, "
+                  "max %.2f m, %zu updates, %.1f s wall\n",
+                  k, c.seed, ok ? "converged at " : "did not converge", ok ? (std::to_string(tc) + " s").c_str() : "",
+                  r.handoff_time >= 0 ? (std::to_string(r.handoff_time) + " s").c_str() : "never", r.handoff_error,
+                  r.handoffs, 100.0 * et, er, worst, r.updates, wall);
+    else
+      std::printf("run %2d (seed %u): RMSE %.2f cm / %.2f deg, max %.2f m, %zu updates, %.1f ms CPU per update, "
+                  "%.0f particles on average, %.1f s wall\n",
+                  k, c.seed, 100.0 * et, er, worst, r.updates, 1e3 * r.cpu_seconds / std::max<size_t>(1, r.updates),
+                  r.particles / std::max<size_t>(1, r.updates), wall);
+  }
+  std::printf("summary: %d/%d %s", successes, runs, global ? "converged" : "runs");
+  if (global && !conv_times.empty())
+    std::printf(", convergence median %.2f s p90 %.2f s", percentile(conv_times, 0.5), percentile(conv_times, 0.9));
+  if (!handoff_times.empty())
+    std::printf(", first hand-off median %.2f s (%d of %d more than 0.5 m off)", percentile(handoff_times, 0.5),
+                wrong_handoffs, static_cast<int>(handoff_times.size()));
+  if (!rmse_t.empty())
+    std::printf(", RMSE median %.2f cm / %.2f deg", 100.0 * percentile(rmse_t, 0.5), percentile(rmse_r, 0.5));
+  if (!cpu_per_update.empty()) std::printf(", %.1f ms CPU per update", 1e3 * percentile(cpu_per_update, 0.5));
+  std::printf("\n");
+  return 0;
+}
