@@ -114,8 +114,8 @@ if(CATKIN_ENABLE_TESTING)
   set(SHARED_DATA_DIR ${CMAKE_CURRENT_SOURCE_DIR}/../../../shared/data)
   set(MAKE_SCENARIO_BAG ${CATKIN_DEVEL_PREFIX}/${CATKIN_PACKAGE_BIN_DESTINATION}/make_scenario_bag)
   # The Python test nodes, where roslaunch finds a package's executables (devel space).
-  foreach(script fake_graph_localizer.py test_scenario.py test_bad_input.py system_localization_test.py system_rviz_test.py
-    system_storeys_test.py)
+  foreach(script fake_graph_localizer.py test_scenario.py test_bad_input.py system_common.py system_localization_test.py
+    system_rviz_test.py system_storeys_test.py)
     configure_file(test/${script} ${CATKIN_DEVEL_PREFIX}/${CATKIN_PACKAGE_BIN_DESTINATION}/${script} COPYONLY)
   endforeach()
   configure_file(test/scenario.test.in ${CMAKE_CURRENT_BINARY_DIR}/test/scenario.test @ONLY)

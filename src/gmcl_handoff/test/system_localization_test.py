@@ -11,7 +11,6 @@ no node died.
 import math
 import os
 import shutil
-import signal
 import subprocess
 import sys
 import tempfile
@@ -25,12 +24,9 @@ from geometry_msgs.msg import PoseStamped, PoseWithCovarianceStamped
 from graph_localizer.msg import LocalizationStatus
 from tf2_msgs.msg import TFMessage
 
+from system_common import NODES, bench_run, node_alive, scan_subscribed, start_localization, stop_group, yaw_of
+
 PKG = "gmcl_handoff"
-NODES = ["/localization_manager", "/map_server", "/gmcl", "/graph_localizer"]
-
-
-def yaw_of(q):
-    return math.atan2(2.0 * (q.w * q.z + q.x * q.y), 1.0 - 2.0 * (q.y * q.y + q.z * q.z))
 
 
 class Recorder:
@@ -80,22 +76,6 @@ class Recorder:
         return None if t is None else math.hypot(pose[1] - t[0], pose[2] - t[1])
 
 
-def run(cmd, what, timeout):
-    print("[system test] %s: %s" % (what, " ".join(cmd)), file=sys.stderr)
-    p = subprocess.run(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, timeout=timeout)
-    if p.returncode != 0:
-        raise RuntimeError("%s failed (exit %d):\n%s" % (what, p.returncode, p.stdout[-3000:]))
-    return p.stdout
-
-
-def design_map(bench_output):
-    """The as-designed map the bench made (it prints "as-designed map: PATH (...)")."""
-    for line in bench_output.splitlines():
-        if "as-designed map: " in line:
-            return line.split("as-designed map: ", 1)[1].split(" (", 1)[0]
-    raise RuntimeError("bench/run did not name its as-designed map:\n" + bench_output[-2000:])
-
-
 class SystemTest(unittest.TestCase):
     rec = None
 
@@ -106,21 +86,10 @@ class SystemTest(unittest.TestCase):
         try:
             cls.run_system()
         except BaseException:
-            cls.stop_launch()
+            stop_group(cls.launch)
             if cls.work:
                 shutil.rmtree(cls.work, ignore_errors=True)
             raise
-
-    @classmethod
-    def stop_launch(cls):
-        if cls.launch is None or cls.launch.poll() is not None:
-            return
-        os.killpg(cls.launch.pid, signal.SIGINT)
-        try:
-            cls.launch.wait(timeout=20)
-        except subprocess.TimeoutExpired:
-            os.killpg(cls.launch.pid, signal.SIGKILL)
-            cls.launch.wait()
 
     @classmethod
     def run_system(cls):
@@ -128,28 +97,22 @@ class SystemTest(unittest.TestCase):
         scenario = rospy.get_param("~scenario", "S2-2")
         cls.max_rmse = rospy.get_param("~max_rmse", 0.05)
         cls.work = tempfile.mkdtemp(prefix="system_test_")
-        # 1. The run: as-built world, people, simulated bag (the bench's generator; odometry is its cheap method).
-        out = run([os.path.join(workspace, "bench", "run"), "--ifc", rospy.get_param("~ifc"), "--storey",
-                   rospy.get_param("~storey", "Erdgeschoss"), "--scenarios", scenario, "--methods", "odometry",
-                   "--runs", "1", "--duration", str(rospy.get_param("~duration", 60.0)),
-                   "--seed", str(rospy.get_param("~seed", 1)), "--out", cls.work], "bench run", 300)
-        map_yaml = design_map(out)
-        pbstream = map_yaml[:-len(".yaml")] + ".pbstream"
-        run(["rosrun", "ogm2pgbm", "ogm2pgbm", map_yaml, "-o", pbstream, "--quiet", "--no-preview"], "ogm2pgbm", 120)
-        bag = os.path.join(cls.work, "seq", scenario + ".bag")
+        # 1. The run: as-built world, people, simulated bag (the bench's generator; odometry is its cheap method),
+        # and the pose-graph map.
+        map_yaml, pbstream, bag = bench_run(workspace, rospy.get_param("~ifc"), scenario,
+                                            rospy.get_param("~duration", 60.0), cls.work,
+                                            seed=rospy.get_param("~seed", 1),
+                                            storey=rospy.get_param("~storey", "Erdgeschoss"))
 
         # 2. The system, on this test's master, logs beside the run.
         cls.rec = Recorder()
-        log = open(os.path.join(cls.work, "localization.log"), "w")
-        cls.launch = subprocess.Popen(
-            ["roslaunch", os.path.join(workspace, "launch", "localization.launch"), "map:=" + map_yaml,
-             "pbstream:=" + pbstream, "use_sim_time:=true", "seed:=%d" % rospy.get_param("~gmcl_seed", 1),
-             "output:=screen"], stdout=log, stderr=subprocess.STDOUT, start_new_session=True)
+        cls.launch = start_localization(workspace, map_yaml, pbstream, os.path.join(cls.work, "localization.log"),
+                                        seed=rospy.get_param("~gmcl_seed", 1))
         master = rosgraph.Master("/system_localization_test")
         deadline = time.time() + 60.0
-        while time.time() < deadline and not cls.scan_subscribed(master):
+        while time.time() < deadline and not scan_subscribed(master):
             time.sleep(0.2)
-        cls.startup_ok = cls.scan_subscribed(master)
+        cls.startup_ok = scan_subscribed(master)
         while time.time() < deadline and not any(s.message != "waiting for a map" for s in cls.rec.gmcl_status):
             time.sleep(0.2)
         # 3. Playback; the localizers never see /ground_truth (only this test subscribes to it).
@@ -157,10 +120,9 @@ class SystemTest(unittest.TestCase):
                                bag], stdout=subprocess.DEVNULL)
         time.sleep(2.0)
         cls.play_code = play.returncode
-        cls.alive_nodes = [n for n in NODES if cls.node_alive(master, n)]
+        cls.alive_nodes = [n for n in NODES if node_alive(master, n, "/system_localization_test")]
         cls.launch_running = cls.launch.poll() is None
-        cls.stop_launch()
-        log.close()
+        stop_group(cls.launch)
         cls.print_timeline()
 
     @classmethod
@@ -169,24 +131,6 @@ class SystemTest(unittest.TestCase):
             print("[system test] kept %s" % cls.work, file=sys.stderr)
         else:
             shutil.rmtree(cls.work, ignore_errors=True)
-
-    @staticmethod
-    def scan_subscribed(master):
-        try:
-            _, subs, _ = master.getSystemState()
-        except Exception:
-            return False
-        return any(topic == "/scan" and "/localization_manager" in nodes for topic, nodes in subs)
-
-    @staticmethod
-    def node_alive(master, name):
-        try:
-            uri = master.lookupNode(name)
-            from xmlrpc.client import ServerProxy
-            code, _, _ = ServerProxy(uri).getPid("/system_localization_test")
-            return code == 1
-        except Exception:
-            return False
 
     @classmethod
     def print_timeline(cls):

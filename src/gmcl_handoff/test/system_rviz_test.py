@@ -8,7 +8,6 @@ that they show the map (free and occupied cells) and the scan, and that the reco
 """
 import os
 import shutil
-import signal
 import subprocess
 import sys
 import tempfile
@@ -19,7 +18,7 @@ import rosbag
 import rospy
 import rostest
 from graph_localizer.msg import LocalizationStatus
-from system_localization_test import design_map
+from system_common import bench_run, stop_group
 
 PKG = "gmcl_handoff"
 SCAN_RGB = (0, 170, 255)   # the Scan display's flat colour in localization.rviz
@@ -81,13 +80,7 @@ class RvizTest(unittest.TestCase):
 
     @classmethod
     def stop(cls):
-        if cls.launch is not None and cls.launch.poll() is None:
-            os.killpg(cls.launch.pid, signal.SIGINT)
-            try:
-                cls.launch.wait(timeout=20)
-            except subprocess.TimeoutExpired:
-                os.killpg(cls.launch.pid, signal.SIGKILL)
-                cls.launch.wait()
+        stop_group(cls.launch)
         if cls.xvfb is not None and cls.xvfb.poll() is None:
             cls.xvfb.terminate()
             cls.xvfb.wait(timeout=10)
@@ -102,14 +95,9 @@ class RvizTest(unittest.TestCase):
         os.makedirs(cls.artifacts, exist_ok=True)
         cls.work = tempfile.mkdtemp(prefix="system_rviz_")
         scenario = rospy.get_param("~scenario", "S2-2")
-        out = subprocess.run([os.path.join(workspace, "bench", "run"), "--ifc", rospy.get_param("~ifc"), "--storey",
-                              rospy.get_param("~storey", "Erdgeschoss"), "--scenarios", scenario, "--methods",
-                              "odometry", "--runs", "1", "--duration", str(rospy.get_param("~duration", 30.0)),
-                              "--out", cls.work], check=True, stdout=subprocess.PIPE, text=True).stdout
-        map_yaml = design_map(out)
-        pbstream = map_yaml[:-len(".yaml")] + ".pbstream"
-        subprocess.run(["rosrun", "ogm2pgbm", "ogm2pgbm", map_yaml, "-o", pbstream, "--quiet", "--no-preview"],
-                       check=True)
+        map_yaml, pbstream, bag = bench_run(workspace, rospy.get_param("~ifc"), scenario,
+                                            rospy.get_param("~duration", 30.0), cls.work,
+                                            storey=rospy.get_param("~storey", "Erdgeschoss"))
         cls.gmcl_status = []
         rospy.Subscriber("/gmcl/status", LocalizationStatus, cls.gmcl_status.append, queue_size=100)
 
@@ -141,7 +129,7 @@ class RvizTest(unittest.TestCase):
         log = open(os.path.join(cls.artifacts, "system_rviz_launch.log"), "w")
         cls.launch = launch = subprocess.Popen(
             ["roslaunch", os.path.join(workspace, "launch", "bag_playback.launch"),
-             "bag:=" + os.path.join(cls.work, "seq", scenario + ".bag"), "map:=" + map_yaml, "pbstream:=" + pbstream,
+             "bag:=" + bag, "map:=" + map_yaml, "pbstream:=" + pbstream,
              "rviz:=true", "record:=true", "record_bag:=" + cls.record, "delay:=8", "exit_at_end:=true", "seed:=1"],
             env=env, stdout=log, stderr=subprocess.STDOUT, start_new_session=True)
         # Seconds after the launch (the bag plays from about delay + 2 s on, for its duration): screenshot 1 while
