@@ -115,7 +115,7 @@ if(CATKIN_ENABLE_TESTING)
   set(MAKE_SCENARIO_BAG ${CATKIN_DEVEL_PREFIX}/${CATKIN_PACKAGE_BIN_DESTINATION}/make_scenario_bag)
   # The Python test nodes, where roslaunch finds a package's executables (devel space).
   foreach(script fake_graph_localizer.py test_scenario.py test_bad_input.py system_common.py system_localization_test.py
-    system_rviz_test.py system_storeys_test.py system_faults_test.py)
+    system_rviz_test.py system_storeys_test.py system_faults_test.py system_soak.py system_soak_test.py)
     configure_file(test/${script} ${CATKIN_DEVEL_PREFIX}/${CATKIN_PACKAGE_BIN_DESTINATION}/${script} COPYONLY)
   endforeach()
   configure_file(test/scenario.test.in ${CMAKE_CURRENT_BINARY_DIR}/test/scenario.test @ONLY)
@@ -139,4 +139,7 @@ if(CATKIN_ENABLE_TESTING)
   # the system recovers by itself within bounds; the times to recover are printed.
   configure_file(test/system_faults.test.in ${CMAKE_CURRENT_BINARY_DIR}/test/system_faults.test @ONLY)
   add_rostest(${CMAKE_CURRENT_BINARY_DIR}/test/system_faults.test)
+  # A 5-minute soak (memory slope, error and CPU per scan per window); the hour-long one is scripts/soak.sh.
+  configure_file(test/system_soak.test.in ${CMAKE_CURRENT_BINARY_DIR}/test/system_soak.test @ONLY)
+  add_rostest(${CMAKE_CURRENT_BINARY_DIR}/test/system_soak.test)
 endif()
