@@ -114,7 +114,7 @@ if(CATKIN_ENABLE_TESTING)
   set(SHARED_DATA_DIR ${CMAKE_CURRENT_SOURCE_DIR}/../../../shared/data)
   set(MAKE_SCENARIO_BAG ${CATKIN_DEVEL_PREFIX}/${CATKIN_PACKAGE_BIN_DESTINATION}/make_scenario_bag)
   # The Python test nodes, where roslaunch finds a package's executables (devel space).
-  foreach(script fake_graph_localizer.py test_scenario.py test_bad_input.py system_common.py system_localization_test.py
+  foreach(script fake_graph_localizer.py test_scenario.py test_bad_input.py test_looping_bag.py system_common.py system_localization_test.py
     system_rviz_test.py system_storeys_test.py system_faults_test.py system_soak.py system_soak_test.py)
     configure_file(test/${script} ${CATKIN_DEVEL_PREFIX}/${CATKIN_PACKAGE_BIN_DESTINATION}/${script} COPYONLY)
   endforeach()
@@ -122,13 +122,14 @@ if(CATKIN_ENABLE_TESTING)
   add_rostest(${CMAKE_CURRENT_BINARY_DIR}/test/scenario.test ARGS scenario:=1 DEPENDENCIES make_scenario_bag)
   add_rostest(${CMAKE_CURRENT_BINARY_DIR}/test/scenario.test ARGS scenario:=2 DEPENDENCIES make_scenario_bag)
   add_rostest(test/bad_input.test)
+  configure_file(test/looping_bag.test.in ${CMAKE_CURRENT_BINARY_DIR}/test/looping_bag.test @ONLY)
+  add_rostest(${CMAKE_CURRENT_BINARY_DIR}/test/looping_bag.test DEPENDENCIES make_scenario_bag)
   # The whole system (launch/localization.launch of the workspace) on bench runs with people: S1-2 in the BIM
   # world, S2-2 furnished with changed walls.
   get_filename_component(WORKSPACE_DIR ${CMAKE_CURRENT_SOURCE_DIR}/../.. ABSOLUTE)
   configure_file(test/system_localization.test.in ${CMAKE_CURRENT_BINARY_DIR}/test/system_localization.test @ONLY)
   add_rostest(${CMAKE_CURRENT_BINARY_DIR}/test/system_localization.test ARGS scenario:=S1-2)
-  # S2-2 (furnished, walls changed) is not in the test command yet: GMCL converges to a wrong pose there and hands
-  # it off (issue 7 stays open). Run it by hand: rostest build/gmcl_handoff/test/system_localization.test scenario:=S2-2
+  add_rostest(${CMAKE_CURRENT_BINARY_DIR}/test/system_localization.test ARGS scenario:=S2-2)
   # rviz with launch/localization.rviz on a bench bag under Xvfb; screenshots in test_artifacts/.
   configure_file(test/system_rviz.test.in ${CMAKE_CURRENT_BINARY_DIR}/test/system_rviz.test @ONLY)
   add_rostest(${CMAKE_CURRENT_BINARY_DIR}/test/system_rviz.test)

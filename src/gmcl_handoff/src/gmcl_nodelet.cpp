@@ -1,5 +1,6 @@
 // The ROS front end of GmclFilter and HandoffMonitor: reads parameters, converts messages, publishes
 // gmcl_pose, particlecloud, ser_cells, map -> odom, handoff/pose and gmcl/status.
+#include <boost/make_shared.hpp>
 #include <geometry_msgs/PoseArray.h>
 #include <geometry_msgs/PoseWithCovarianceStamped.h>
 #include <mrpt/ros1bridge/pose.h>
@@ -72,6 +73,9 @@ class GmclNodelet : public nodelet::Nodelet {
     status_pub_ = nh.advertise<LocalizationStatus>("gmcl/status", 2, true);
     initial_pose_sub_ = nh.subscribe("initialpose", 2, &GmclNodelet::onInitialPose, this);
     peer_sub_ = nh.subscribe("graph_localizer/status", 10, &GmclNodelet::onPeerStatus, this);
+    // While dormant, a graph localizer that went away (its nodelet unloaded, its process died) says nothing:
+    // check that its status still has a publisher.
+    peer_watch_ = nh.createWallTimer(ros::WallDuration(0.5), &GmclNodelet::watchPeer, this);
     global_srv_ = nh.advertiseService("global_localization", &GmclNodelet::onGlobalLocalization, this);
     nomotion_srv_ = nh.advertiseService("request_nomotion_update", &GmclNodelet::onNomotionUpdate, this);
     set_map_srv_ = nh.advertiseService("set_map", &GmclNodelet::onSetMap, this);
@@ -93,6 +97,7 @@ class GmclNodelet : public nodelet::Nodelet {
     // update) and catch up, and no scan is lost to the timing of the spread.
     if (on && !scan_sub_) scan_sub_ = getNodeHandle().subscribe("scan", 50, &GmclNodelet::onScan, this);
     if (!on) scan_sub_.shutdown();  // dormant: no scan reaches this nodelet at all
+    last_scan_stamp_ = -1.0;        // scans seen before a dormant spell say nothing about the clock now
   }
 
   // --- Map ---
@@ -193,6 +198,15 @@ class GmclNodelet : public nodelet::Nodelet {
       return;
     }
     scan.stamp = msg->header.stamp.toSec();
+    if (last_scan_stamp_ > 0.0 && scan.stamp < last_scan_stamp_ - 1e-3) {
+      // Time went backwards (a bag looped or restarted): the robot may be anywhere and the odometry restarted.
+      // Reset as AMCL does on a clock jump: a global localization from the next scan (tf2 clears its buffer).
+      NODELET_WARN("gmcl: time went backwards by %.3f s (bag looped or restarted?): restarting global localization",
+                   last_scan_stamp_ - scan.stamp);
+      filter_->requestGlobalLocalization();
+      force_update_ = false;
+    }
+    last_scan_stamp_ = scan.stamp;
     scan.angle_min = flipped ? -msg->angle_min : msg->angle_min;
     scan.angle_increment = flipped ? -msg->angle_increment : msg->angle_increment;
     scan.range_min = msg->range_min;
@@ -330,6 +344,24 @@ class GmclNodelet : public nodelet::Nodelet {
     publishStatus(true);
   }
 
+  void watchPeer(const ros::WallTimerEvent&) {
+    if (monitor_->phase() != HandoffMonitor::Phase::kDormant || peer_sub_.getNumPublishers() > 0) {
+      peer_missing_since_ = ros::WallTime();
+      return;
+    }
+    const ros::WallTime now = ros::WallTime::now();
+    if (peer_missing_since_.isZero()) peer_missing_since_ = now;
+    if ((now - peer_missing_since_).toSec() < 1.0) return;  // a reconnect in progress
+    peer_missing_since_ = ros::WallTime();
+    auto gone = boost::make_shared<LocalizationStatus>();
+    gone->header.stamp = ros::Time::now();
+    gone->state = LocalizationStatus::IDLE;
+    gone->publishing_tf = false;
+    gone->message = "graph_localizer/status has no publisher any more";
+    NODELET_WARN("gmcl: dormant, but the graph localizer is gone (no publisher of graph_localizer/status): waking up");
+    onPeerStatus(gone);
+  }
+
   void onPeerStatus(const graph_localizer::LocalizationStatusConstPtr& msg) {
     const auto reaction = monitor_->onPeerStatus(ros::Time::now().toSec(), static_cast<LocalizerState>(msg->state),
                                                  msg->publishing_tf);
@@ -343,7 +375,9 @@ class GmclNodelet : public nodelet::Nodelet {
       // Relocalize around the graph localizer's last pose (a slip) and over the SER (a kidnapping).
       tf2::Quaternion q;
       tf2::fromMsg(msg->pose.pose.orientation, q);
-      const bool usable = q.length2() > 1e-6 && std::isfinite(msg->pose.pose.position.x);
+      // Only a LOST status carries the last tracked pose; IDLE (a restart, or the localizer gone) has none.
+      const bool usable = msg->state == LocalizationStatus::LOST && q.length2() > 1e-6 &&
+                          std::isfinite(msg->pose.pose.position.x);
       const TPose2D last = usable ? TPose2D(msg->pose.pose.position.x, msg->pose.pose.position.y, tf2::getYaw(q.normalized()))
                                   : filter_->estimate().pose;
       filter_->requestRelocalization(last);
@@ -385,6 +419,8 @@ class GmclNodelet : public nodelet::Nodelet {
   std::unique_ptr<tf2_ros::TransformListener> tf_listener_;
   tf2_ros::TransformBroadcaster tf_broadcaster_;
   ros::Subscriber scan_sub_, map_sub_, initial_pose_sub_, peer_sub_;
+  ros::WallTimer peer_watch_;
+  ros::WallTime peer_missing_since_;
   ros::Publisher pose_pub_, cloud_pub_, ser_pub_, handoff_pub_, status_pub_;
   ros::ServiceServer global_srv_, nomotion_srv_, set_map_srv_;
   ros::Timer map_timer_;
@@ -393,6 +429,7 @@ class GmclNodelet : public nodelet::Nodelet {
   bool have_map_to_odom_ = false, published_tf_ = false, force_update_ = false;
   ros::Time last_ser_publish_;
   std::string last_skip_;  // why the last scan was skipped, for gmcl/status
+  double last_scan_stamp_ = -1.0;  // of the last scan that reached the filter, to notice time going back
   std::map<std::string, ros::WallTime> last_warned_;
   LocalizationStatus last_status_;
 };

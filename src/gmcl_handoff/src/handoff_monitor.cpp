@@ -38,17 +38,28 @@ void HandoffMonitor::onTime(double now) {
 
 HandoffMonitor::Reaction HandoffMonitor::onPeerStatus(double now, LocalizerState state, bool publishing_tf) {
   peer_publishing_tf_ = publishing_tf;
+  const LocalizerState previous = peer_state_;
   peer_state_ = state;
   peer_seen_ = true;
+  // Woken because the graph localizer lost track, which it then regained by itself before any hand-off:
+  // back to sleep (its pose is the tracked one; a relocalization in progress could only be worse or equal).
+  if (woken_ && phase_ == Phase::kLocalizing && !sent_in_episode_ && state == LocalizerState::kTracking &&
+      previous == LocalizerState::kLost) {
+    phase_ = Phase::kDormant;
+    woken_ = false;
+    return Reaction::kGoDormant;
+  }
   // Only LOST after the graph localizer started aligning this hand-off (INITIALIZING) rejects it; a LOST
   // republished before it even saw the hand-off does not.
   if (phase_ == Phase::kAwaitingConfirmation && state == LocalizerState::kInitializing) peer_aligning_ = true;
   if (state == LocalizerState::kTracking && phase_ != Phase::kDormant && sent_in_episode_) {
     phase_ = Phase::kDormant;
+    woken_ = false;
     return Reaction::kGoDormant;
   }
   if (phase_ == Phase::kDormant && (state == LocalizerState::kLost || state == LocalizerState::kIdle)) {
     onFilterReset();
+    woken_ = state == LocalizerState::kLost;
     return Reaction::kWakeUp;
   }
   if (phase_ == Phase::kAwaitingConfirmation && state == LocalizerState::kLost && peer_aligning_) {

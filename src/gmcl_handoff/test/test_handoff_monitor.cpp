@@ -141,6 +141,24 @@ TEST(HandoffMonitor, WakesUpWhenTheGraphLocalizerIsLost) {
   EXPECT_EQ(m.handoffsSent(), 2);
 }
 
+TEST(HandoffMonitor, SleepsAgainWhenTheGraphLocalizerRecoversByItself) {
+  HandoffMonitor m = spreadMonitor(config());
+  double t = 0;
+  converge(m, &t);
+  ASSERT_TRUE(m.onEstimate(t += 0.2, cov(0.01)));
+  ASSERT_EQ(m.onPeerStatus(t, LocalizerState::kTracking, false), Reaction::kGoDormant);
+  ASSERT_EQ(m.onPeerStatus(t += 1, LocalizerState::kLost, false), Reaction::kWakeUp);
+  EXPECT_TRUE(m.publishesTf());
+  // The map was only hidden for a while: the graph localizer regains track before GMCL hands off again.
+  EXPECT_EQ(m.onPeerStatus(t += 3, LocalizerState::kTracking, false), Reaction::kGoDormant);
+  EXPECT_FALSE(m.processesScans());
+  EXPECT_EQ(m.handoffsSent(), 1);
+  // A user's global localization (an ordinary episode) is not cut short by a tracking peer.
+  m.onFilterReset();
+  EXPECT_EQ(m.onPeerStatus(t += 1, LocalizerState::kTracking, false), Reaction::kNone);
+  EXPECT_TRUE(m.processesScans());
+}
+
 TEST(HandoffMonitor, RelocalizesWhenTheGraphLocalizerCannotAlignTheHandoff) {
   HandoffMonitor m = spreadMonitor(config());
   double t = 0;

@@ -164,10 +164,18 @@ LocalizerUpdate GraphLocalizer::addScan(double stamp, const std::vector<Eigen::V
       ok = pending_search_ ? trySearch(stamp, points, odom, false, guess, config_.search.linear_search_window,
                                        config_.search.angular_search_window)
                            : initialize(stamp, points, odom, guess);
-      // A search that finds nothing convincing (clutter hides the walls): trust the given pose, refined by
-      // Ceres, rather than wait while the robot drives on.
-      if (!ok && pending_search_ && pending_trusted_ && stamp - pending_since_ >= config_.initial_search_timeout)
-        ok = initialize(stamp, points, odom, guess);
+      // A search that finds nothing convincing (clutter hides the walls): take the given pose, refined by
+      // Ceres, rather than wait while the robot drives on. A user's pose as is; GMCL's hand-off (it may be a
+      // look-alike) only where it is physically possible: hardly any of the scan behind the map's walls.
+      if (!ok && pending_search_ && stamp - pending_since_ >= config_.initial_search_timeout) {
+        if (pending_trusted_) {
+          ok = initialize(stamp, points, odom, guess);
+        } else {
+          ok = initialize(stamp, points, odom, guess, [this](double, double violation) {
+            return violation < config_.handoff_max_violation_fraction;
+          });
+        }
+      }
     } else if (global_ && stamp - last_search_stamp_ >= config_.relocalization_period) {
       ok = trySearch(stamp, points, odom, true, Pose2(), 0.0, 0.0);
     }

@@ -290,6 +290,12 @@ class GraphLocalizerNodelet : public nodelet::Nodelet {
     ScanStats stats;
     const auto points = preprocessor_.process(scan->ranges, scan->angle_min, scan->angle_increment, scan->range_min,
                                               scan->range_max, laser_in_base, &stats);
+    if (!stats.bad_geometry.empty()) {
+      if (geometry_throttle_.due(5.0))
+        NODELET_WARN("graph_localizer: scan at t=%.3f from '%s' skipped: %s", stamp.toSec(), scan->header.frame_id.c_str(),
+                     stats.bad_geometry.c_str());
+      return;
+    }
     if (points.empty()) {
       if (scan_throttle_.due(5.0))
         NODELET_WARN("graph_localizer: scan at t=%.3f has no valid return (%zu beams, %zu NaN/inf, %zu out of range)",
@@ -448,6 +454,18 @@ class GraphLocalizerNodelet : public nodelet::Nodelet {
   void onHandoff(const geometry_msgs::PoseWithCovarianceStamped::ConstPtr& msg) {
     std::lock_guard<std::mutex> lock(mutex_);
     if (!localizer_ || !poseInMapFrame(*msg, "hand-off pose")) return;
+    if (localizer_->state() == LocalizerState::kTracking) {
+      // Tracking already (it recovered by itself while GMCL relocalized): keep its own pose; TRACKING confirms
+      // the hand-off and GMCL goes dormant. The switch continues from GMCL's map -> odom only when the two agree.
+      const Pose2 own = localizer_->last().pose, given = toPose2(msg->pose.pose);
+      const Pose2 d = own.between(given);
+      handoff_pending_ = std::hypot(d.x, d.y) < 0.3 && std::abs(d.yaw) < 0.17;
+      NODELET_INFO("graph_localizer: hand-off from GMCL at (%.2f, %.2f, %.2f) while tracking at (%.2f, %.2f, %.2f): "
+                   "kept the tracked pose", given.x, given.y, given.yaw, own.x, own.y, own.yaw);
+      publishStatus(msg->header.stamp, "tracking: kept its own pose (hand-off " +
+                                           std::to_string(std::hypot(d.x, d.y)).substr(0, 4) + " m away)");
+      return;
+    }
     localizer_->setPose(toPose2(msg->pose.pose), true, /*trusted=*/false);
     handoff_pending_ = true;
     NODELET_INFO("graph_localizer: hand-off from GMCL at (%.2f, %.2f, %.2f)", msg->pose.pose.position.x,
@@ -499,7 +517,7 @@ class GraphLocalizerNodelet : public nodelet::Nodelet {
   LocalizerState last_published_state_ = LocalizerState::kIdle;
   nav_msgs::Path path_;
   bool last_published_tf_ = false;
-  WallThrottle drop_throttle_, tf_throttle_, scan_throttle_;
+  WallThrottle drop_throttle_, tf_throttle_, scan_throttle_, geometry_throttle_;
   bool publishing_tf_ = false, gmcl_publishing_tf_ = false, handoff_pending_ = false, jump_on_next_fix_ = false;
 };
 

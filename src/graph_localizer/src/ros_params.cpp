@@ -48,6 +48,7 @@ LocalizerConfig readLocalizerConfig(const ros::NodeHandle& p) {
   get(p, "lost_score", &c.lost_score);
   get(p, "lost_score_relative", &c.lost_score_relative);
   get(p, "lost_timeout", &c.lost_timeout);
+  get(p, "handoff_max_violation_fraction", &c.handoff_max_violation_fraction);
   get(p, "relocalization_margin", &c.relocalization_margin);
   get(p, "initial_search_timeout", &c.initial_search_timeout);
   get(p, "max_violation_fraction", &c.max_violation_fraction);

@@ -6,6 +6,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <sstream>
 
 namespace graph_localizer {
 
@@ -14,6 +15,17 @@ std::vector<Eigen::Vector2d> ScanPreprocessor::process(const std::vector<float>&
                                                        const Pose2& laser_in_base, ScanStats* stats) const {
   ScanStats s;
   s.beams = ranges.size();
+  // A beam layout no laser has (a driver bug, a corrupted message) would put every point at a wrong angle.
+  const double span = std::abs(angle_increment) * (ranges.size() > 1 ? ranges.size() - 1 : 0);
+  if (!std::isfinite(angle_min) || !std::isfinite(angle_increment) || (ranges.size() > 1 && angle_increment == 0.0) ||
+      span > 2.0 * M_PI + 1e-3) {
+    std::ostringstream why;
+    why << "impossible beam layout: angle_min " << angle_min << ", angle_increment " << angle_increment << " for "
+        << ranges.size() << " beams (" << span * 180.0 / M_PI << " deg)";
+    s.bad_geometry = why.str();
+    if (stats) *stats = s;
+    return {};
+  }
   const double lo = std::max(options_.min_range, std::isfinite(range_min) ? range_min : 0.0);
   const double hi = std::min(options_.max_range, std::isfinite(range_max) && range_max > 0 ? range_max : options_.max_range);
   pcl::PointCloud<pcl::PointXYZ>::Ptr cloud(new pcl::PointCloud<pcl::PointXYZ>);

@@ -621,11 +621,10 @@ std::string buildingPbstream() {
   return own.path;
 }
 
-// Scans whose angle_increment is impossible (NaN, 0, or 1081 beams over 810 degrees) are to be skipped with a
-// warning naming the problem, as GMCL does, and must not move the tracked pose. DISABLED: the nodelet does not check
-// angle_increment yet (no warning; 0 and 810 degrees move the pose by 2 and 5 cm; NaN makes Ceres log "Residuals or
-// Jacobian values evaluating to Inf or NaN"). Enable it with that check (issue 8).
-TEST(GraphLocalizerNode, DISABLED_AWrongAngleIncrementIsSkippedWithAWarning) {
+// Scans whose angle_increment is impossible (NaN, 0, or 1081 beams over 810 degrees) are skipped with a warning
+// naming the problem, as GMCL does, and do not move the tracked pose (unchecked, 0 and 810 degrees moved it by 2 and
+// 5 cm and NaN made Ceres log "Residuals or Jacobian values evaluating to Inf or NaN").
+TEST(GraphLocalizerNode, AWrongAngleIncrementIsSkippedWithAWarning) {
   StandingRobot robot("bad4", graph_localizer::Pose2(4.0, 3.0, 0.3), 1900000000.0);
   ASSERT_TRUE(robot.start(buildingPbstream()));
   robot.steps(40, robot.good());

@@ -26,7 +26,8 @@ enum class LocalizerState : uint8_t { kIdle = 0, kInitializing = 1, kTracking = 
 //     INITIALIZING then LOST instead of TRACKING after a hand-off means the graph localizer could not
 //     align it: the estimate is suspect, so GMCL relocalizes (a new episode) rather than resend it.
 //  3. While dormant, the graph localizer reporting LOST (or IDLE: it restarted) wakes GMCL up: a new
-//     episode, relocalizing from the graph localizer's last pose and the SER.
+//     episode, relocalizing from the graph localizer's last pose and the SER. If the graph localizer reports
+//     TRACKING again (it recovered by itself) before GMCL handed off anew, GMCL goes back to sleep.
 // GMCL publishes map -> odom whenever it is not dormant and the graph localizer says it is not
 // publishing, so exactly one of them does; while a hand-off awaits confirmation, GMCL's map -> odom is
 // frozen at the handed-off estimate, so the graph localizer takes over without a jump (not frozen while
@@ -78,6 +79,7 @@ class HandoffMonitor {
   bool peer_seen_ = false;      // a graph localizer status arrived at all
   bool peer_aligning_ = false;  // the graph localizer reported INITIALIZING since the last hand-off
   LocalizerState peer_state_ = LocalizerState::kIdle;
+  bool woken_ = false;          // awake because the graph localizer reported LOST (not yet handed off again)
   int sent_total_ = 0;
   int timeouts_ = 0;
 };

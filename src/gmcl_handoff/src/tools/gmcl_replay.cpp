@@ -116,7 +116,7 @@ struct RunResult {
 };
 
 RunResult run(const Recording& rec, const bim_map_server::OccupancyMap& map, GmclConfig config, bool global,
-              const TPose2D& start) {
+              const TPose2D& start, bool until_converged) {
   gmcl_handoff::GmclFilter filter(config);
   filter.setMap(map);
   gmcl_handoff::HandoffMonitor monitor(config.handoff);
@@ -162,6 +162,12 @@ RunResult run(const Recording& rec, const bim_map_server::OccupancyMap& map, Gmc
       if (out.handoffs++ == 0) out.handoff_time = t - t0, out.handoff_error = et;
     }
     monitor.onTime(t);
+    // Early stop: converged (within 0.5 m for the last 2 s of updates) and the first hand-off made.
+    if (until_converged && out.handoffs > 0 && et < 0.5) {
+      double good_since = out.t.back();
+      for (size_t k = out.t.size(); k-- > 0 && out.err_trans[k] < 0.5;) good_since = out.t[k];
+      if (out.t.back() - good_since >= 2.0) break;
+    }
   }
   return out;
 }
@@ -196,11 +202,13 @@ double rms(const std::vector<double>& v, size_t from = 0) {
 
 int usage(const char* why) {
   std::fprintf(stderr,
-               "%s\nusage: gmcl_replay --bag BAG --map MAP.yaml [--global] [--runs N] [--seed S]\n"
+               "%s\nusage: gmcl_replay --bag BAG --map MAP.yaml [--global [--until-converged]] [--runs N] [--seed S]\n"
                "                   [--set name=value ...] [--csv FILE] [--scan /scan] [--odom /odom]\n"
                "                   [--truth /ground_truth]\n"
                "  Tracking (default): starts at the bag's first true pose; prints RMSE per run.\n"
                "  --global: global localization; prints success, convergence and hand-off times.\n"
+               "  --until-converged: with --global, end each run once it converged (2 s within 0.5 m) and handed off\n"
+               "    (the RMSE then covers only that stretch).\n"
                "  --set: any GMCL parameter of README.md (e.g. --set use_ser=false --set max_particles=3000).\n",
                why);
   return 2;
@@ -210,7 +218,7 @@ int usage(const char* why) {
 
 int main(int argc, char** argv) {
   std::string bag_path, map_path, csv_path, scan_topic = "/scan", odom_topic = "/odom", truth_topic = "/ground_truth";
-  bool global = false;
+  bool global = false, until_converged = false;
   int runs = 1;
   unsigned seed = 1;
   std::map<std::string, std::string> sets;
@@ -224,6 +232,7 @@ int main(int argc, char** argv) {
       if (a == "--bag") bag_path = value();
       else if (a == "--map") map_path = value();
       else if (a == "--global") global = true;
+      else if (a == "--until-converged") until_converged = true;
       else if (a == "--runs") runs = std::stoi(value());
       else if (a == "--seed") seed = static_cast<unsigned>(std::stoul(value()));
       else if (a == "--csv") csv_path = value();
@@ -291,7 +300,7 @@ int main(int argc, char** argv) {
     GmclConfig c = base;
     c.seed = seed + k;
     const auto wall0 = std::chrono::steady_clock::now();
-    const RunResult r = run(rec, map, c, global, start);
+    const RunResult r = run(rec, map, c, global, start, until_converged);
     const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
     for (size_t i = 0; i < r.t.size() && csv; ++i)
       csv << k << ',' << r.t[i] << ',' << r.err_trans[i] << ',' << r.err_rot[i] * 180.0 / M_PI << ',' << r.score[i] << ',' << r.consistency[i] << ','

@@ -57,6 +57,9 @@ struct LocalizerConfig {
   // A given pose (/initialpose, hand-off, initial_pose_*) is searched around; when no candidate scores well
   // enough for this long, the pose itself (carried along by odometry, refined by Ceres) is taken.
   double initial_search_timeout = 1.0;           // s
+  // GMCL's hand-off is taken without a convincing search result (after initial_search_timeout) only if less
+  // than this share of the scan lies behind the map's walls at the refined pose.
+  double handoff_max_violation_fraction = 0.05;
   double relocalization_period = 1.0;            // s between searches while initializing or lost
   double lost_global_after = 10.0;               // s lost before whole-map searches start
 };

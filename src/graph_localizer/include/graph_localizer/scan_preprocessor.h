@@ -3,6 +3,7 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <string>
 #include <vector>
 
 #include "graph_localizer/pose2.h"
@@ -19,6 +20,8 @@ struct ScanPreprocessorOptions {
 // Counts of what the preprocessor threw away (for throttled diagnostics).
 struct ScanStats {
   size_t beams = 0, invalid = 0, out_of_range = 0, points = 0;
+  std::string bad_geometry;  // why the beam layout is impossible (NaN or zero angle_increment, more than a
+                             // full turn, non-finite angle_min); the scan is then dropped whole
 };
 
 class ScanPreprocessor {
