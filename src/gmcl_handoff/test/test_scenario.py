@@ -1,14 +1,16 @@
 #!/usr/bin/python3
 """GMCL on a simulated bench run, with the hand-off to a (fake) graph localizer and a kidnapping.
 
-Writes the bag (make_scenario_bag), plays it with --clock, records /tf, gmcl_pose, handoff/pose, both
+Makes the bag (the scenario bench's bench/run with --kidnap-at, or gmcl_handoff's make_scenario_bag), plays it with --clock, records /tf, gmcl_pose, handoff/pose, both
 status topics and the ground truth, then checks: global localization converges within 0.5 m, the hand-off
 is accepted once (per lost episode; a wrong one in a look-alike spot is rejected by the graph localizer and
 reported) with no map -> odom jump at the switch, exactly one node publishes map -> odom at any time, and
 after the kidnapping GMCL wakes up, relocalizes and hands off again.
 """
+import bisect
 import math
 import os
+import shutil
 import subprocess
 import sys
 import tempfile
@@ -68,7 +70,13 @@ class Recorder:
         self.truth[msg.header.stamp.to_nsec()] = (msg.pose.position.x, msg.pose.position.y, yaw_of(msg.pose.orientation))
 
     def truth_at(self, stamp):
-        return self.truth.get(int(round(stamp * 1e9)))
+        """The ground truth recorded at `stamp` [s] (within 1 ms: a float of epoch seconds has no ns)."""
+        if len(getattr(self, "_keys", ())) != len(self.truth):
+            self._keys = sorted(self.truth)
+        ns = int(round(stamp * 1e9))
+        i = bisect.bisect_left(self._keys, ns)
+        best = min((k for k in self._keys[max(0, i - 1):i + 1]), key=lambda k: abs(k - ns), default=None)
+        return self.truth[best] if best is not None and abs(best - ns) <= 1000000 else None
 
     def error(self, pose):
         t = self.truth_at(pose[0])
@@ -86,12 +94,24 @@ class ScenarioTest(unittest.TestCase):
         cls.duration = rospy.get_param("~duration", 45.0)
         cls.rec = Recorder()
         out = tempfile.mkdtemp(prefix="gmcl_scenario_")
-        bag = os.path.join(out, "run.bag")
-        cmd = [rospy.get_param("~generator"), rospy.get_param("~world"), bag,
-               "--furniture", str(rospy.get_param("~furniture", 0)), "--duration", str(cls.duration),
-               "--kidnap-time", str(cls.kidnap), "--start", str(rospy.get_param("~start_index", 0)),
-               "--seed", str(rospy.get_param("~seed", 1))]
-        subprocess.run(cmd, check=True)
+        cls.work = out
+        if rospy.has_param("~bench_scenario"):
+            # A bench run (bench/run: the IFC's as-designed map, the scenario's as-built world) with the robot
+            # moved ahead along its route at kidnap_time (odometry does not notice).
+            from system_common import bench_run
+            _, _, bag = bench_run(rospy.get_param("~workspace"), rospy.get_param("~ifc"),
+                                  rospy.get_param("~bench_scenario"), cls.duration, out,
+                                  seed=rospy.get_param("~seed", 1), kidnap_at=cls.kidnap)
+            import rosbag
+            with rosbag.Bag(bag) as b:
+                cls.start = b.get_start_time()
+        else:
+            bag = os.path.join(out, "run.bag")
+            cmd = [rospy.get_param("~generator"), rospy.get_param("~world"), bag,
+                   "--furniture", str(rospy.get_param("~furniture", 0)), "--duration", str(cls.duration),
+                   "--kidnap-time", str(cls.kidnap), "--start", str(rospy.get_param("~start_index", 0)),
+                   "--seed", str(rospy.get_param("~seed", 1))]
+            subprocess.run(cmd, check=True)
         # GMCL must have its map before the bag starts.
         deadline = time.time() + 60.0
         while time.time() < deadline and not any(s.message != "waiting for a map" for s in cls.rec.gmcl_status):
@@ -120,6 +140,10 @@ class ScenarioTest(unittest.TestCase):
         events.append((cls.kidnap_stamp, "KIDNAPPING"))
         for t, what in sorted(events):
             print("  t %7.2f  %s" % (t - cls.start, what), file=sys.stderr)
+
+    @classmethod
+    def tearDownClass(cls):
+        shutil.rmtree(cls.work, ignore_errors=True)
 
     def test_bag_played(self):
         self.assertEqual(self.play_code, 0)
