@@ -9,6 +9,7 @@ towards the simulator's ground truth. When its pose is more than ~lost_distance 
 kidnapping) it stops publishing and reports LOST (publishing_tf false). The real graph localizer replaces it.
 """
 import math
+import threading
 
 import rospy
 import tf2_ros
@@ -47,19 +48,22 @@ class FakeGraphLocalizer:
         self.truth = None
         self.truth_stamp = rospy.Time(0)
         self.gmcl_publishing = True
+        # rospy runs each subscriber and the timer in its own thread: one lock around the state machine (a
+        # rejected hand-off seen half-way by tick() was once reported TRACKING).
+        self.lock = threading.Lock()
         rospy.Subscriber("handoff/pose", PoseWithCovarianceStamped, self.on_handoff)
         rospy.Subscriber("gmcl/status", LocalizationStatus, self.on_gmcl_status)
         rospy.Subscriber("ground_truth", PoseStamped, self.on_truth)
         self.publish_status("waiting for a hand-off")
         rospy.Timer(rospy.Duration(0.05), self.tick)
 
-    def publish_status(self, message, pose=None):
+    def publish_status(self, message, pose=None, state=None):
         s = LocalizationStatus()
         s.header.stamp = rospy.Time.now()
         s.header.frame_id = "map"
-        s.state = self.state
+        s.state = self.state if state is None else state
         s.publishing_tf = self.publishing
-        s.match_score = 1.0 if self.state == LocalizationStatus.TRACKING else 0.0
+        s.match_score = 1.0 if s.state == LocalizationStatus.TRACKING else 0.0
         s.localizer = "graph_localizer"
         s.message = message
         if pose is not None:
@@ -72,6 +76,10 @@ class FakeGraphLocalizer:
         return (t.transform.translation.x, t.transform.translation.y, yaw_of(t.transform.rotation))
 
     def on_handoff(self, msg):
+        with self.lock:
+            self.handle_handoff(msg)
+
+    def handle_handoff(self, msg):
         if self.state == LocalizationStatus.TRACKING:
             return
         p = msg.pose.pose
@@ -84,8 +92,7 @@ class FakeGraphLocalizer:
         pose = (p.position.x, p.position.y, yaw_of(p.orientation))
         if self.truth is not None and math.hypot(pose[0] - self.truth[0], pose[1] - self.truth[1]) > self.align_tolerance:
             # The real one would fail to match the scan against the submaps there.
-            self.state = LocalizationStatus.INITIALIZING
-            self.publish_status("aligning the hand-off")
+            self.publish_status("aligning the hand-off", state=LocalizationStatus.INITIALIZING)
             self.state = LocalizationStatus.LOST
             self.publish_status("could not align the hand-off", pose)
             return
@@ -102,6 +109,10 @@ class FakeGraphLocalizer:
         self.truth_stamp = msg.header.stamp
 
     def tick(self, _):
+        with self.lock:
+            self.step()
+
+    def step(self):
         now = rospy.Time.now()
         if self.state == LocalizationStatus.INITIALIZING and (now - self.handoff_time).to_sec() >= self.delay:
             self.state = LocalizationStatus.TRACKING
