@@ -29,8 +29,9 @@ catkin_package(
   DEPENDS OpenCV
 )
 
-# ROS-free core: map_server map I/O, storey sets and semantic sidecars.
-add_library(bim_map_server_core src/occupancy_map.cpp src/map_io.cpp src/image_header.cpp src/storey_set.cpp)
+# ROS-free core: map_server map I/O, storey sets, semantic sidecars, parameter sources.
+add_library(bim_map_server_core src/occupancy_map.cpp src/map_io.cpp src/image_header.cpp src/storey_set.cpp
+  src/parameter_source.cpp)
 target_include_directories(bim_map_server_core PUBLIC include ${OpenCV_INCLUDE_DIRS})
 target_link_libraries(bim_map_server_core PUBLIC ${OpenCV_LIBS} yaml-cpp PRIVATE nlohmann_json::nlohmann_json)
 set_target_properties(bim_map_server_core PROPERTIES POSITION_INDEPENDENT_CODE ON)

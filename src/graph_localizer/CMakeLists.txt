@@ -44,6 +44,7 @@ add_library(graph_localizer_core
   src/local_submap.cpp
   src/graph_localizer.cpp
   src/transform_smoother.cpp
+  src/config_reader.cpp
 )
 target_include_directories(graph_localizer_core PUBLIC include ${ogm2pgbm_INCLUDE_DIRS} ${bim_map_server_INCLUDE_DIRS}
   ${EIGEN3_INCLUDE_DIRS} ${PCL_INCLUDE_DIRS} ${OpenCV_INCLUDE_DIRS})
@@ -52,14 +53,20 @@ target_compile_definitions(graph_localizer_core PUBLIC ${PCL_DEFINITIONS})
 set_target_properties(graph_localizer_core PROPERTIES POSITION_INDEPENDENT_CODE ON)
 
 # The nodelet: ROS messages, tf, parameters, markers around the core.
-add_library(graph_localizer_nodelet src/graph_localizer_nodelet.cpp src/ros_params.cpp src/visualization.cpp)
+add_library(graph_localizer_nodelet src/graph_localizer_nodelet.cpp src/visualization.cpp)
 target_include_directories(graph_localizer_nodelet PUBLIC include ${catkin_INCLUDE_DIRS})
 target_link_libraries(graph_localizer_nodelet graph_localizer_core ${catkin_LIBRARIES})
 add_dependencies(graph_localizer_nodelet ${PROJECT_NAME}_generate_messages_cpp)
 
+# Offline replay of a bag through the core against its ground truth (accuracy, per-scan processing time).
+add_executable(graph_localizer_replay src/tools/graph_localizer_replay.cpp)
+target_include_directories(graph_localizer_replay PRIVATE ${catkin_INCLUDE_DIRS})
+target_link_libraries(graph_localizer_replay graph_localizer_core ${catkin_LIBRARIES})
+
 install(TARGETS graph_localizer_core graph_localizer_nodelet
   ARCHIVE DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
   LIBRARY DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION})
+install(TARGETS graph_localizer_replay RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
 install(FILES nodelet_plugins.xml DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})
 install(DIRECTORY launch config rviz DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})
 install(DIRECTORY include/${PROJECT_NAME}/ DESTINATION ${CATKIN_PACKAGE_INCLUDE_DESTINATION})

@@ -67,8 +67,9 @@ target_link_libraries(ogm2pgbm_core
   PRIVATE protobuf::libprotobuf ZLIB::ZLIB)
 set_target_properties(ogm2pgbm_core PROPERTIES POSITION_INDEPENDENT_CODE ON)
 
-# The ROS side: simulated sensor data as rosbags (the map builder's --bag, the bench's robot runs).
-add_library(ogm2pgbm_ros src/bag_writer.cpp)
+# The ROS side: simulated sensor data as rosbags (the map builder's --bag, the bench's robot runs) and
+# robot runs read back from bags (the replay tools).
+add_library(ogm2pgbm_ros src/bag_writer.cpp src/bag_reader.cpp)
 target_include_directories(ogm2pgbm_ros PUBLIC include ${catkin_INCLUDE_DIRS})
 target_link_libraries(ogm2pgbm_ros PUBLIC ogm2pgbm_core ${catkin_LIBRARIES})
 
@@ -109,6 +110,9 @@ if(CATKIN_ENABLE_TESTING)
   target_include_directories(test_bag_playback PRIVATE ${catkin_INCLUDE_DIRS})
   target_compile_definitions(test_bag_playback PRIVATE ${OGM2PGBM_TEST_DEFINITIONS} OGM2PGBM_EXE="$<TARGET_FILE:ogm2pgbm>")
   add_dependencies(test_bag_playback ogm2pgbm)
+
+  catkin_add_gtest(test_bag_reader test/test_bag_reader.cpp)
+  target_link_libraries(test_bag_reader ogm2pgbm_ros gtest_main)
 
   catkin_add_gtest(test_point_cloud_compression test/test_point_cloud_compression.cpp)
   target_link_libraries(test_point_cloud_compression ogm2pgbm_core gtest_main)

@@ -2,30 +2,13 @@
 
 #include <ros/console.h>
 
+#include "bim_map_server/ros_parameter_source.h"
 #include "gmcl_handoff/config_reader.h"
 
 namespace gmcl_handoff {
 
-namespace {
-
-// The nodelet's private namespace as a parameter source.
-class RosSource : public ParameterSource {
- public:
-  explicit RosSource(const ros::NodeHandle& pnh) : pnh_(pnh) {}
-  bool has(const std::string& name) const override { return pnh_.hasParam(name); }
-  void get(const std::string& name, bool* v) const override { pnh_.param(name, *v, *v); }
-  void get(const std::string& name, int* v) const override { pnh_.param(name, *v, *v); }
-  void get(const std::string& name, double* v) const override { pnh_.param(name, *v, *v); }
-  void get(const std::string& name, std::string* v) const override { pnh_.param(name, *v, *v); }
-
- private:
-  const ros::NodeHandle& pnh_;
-};
-
-}  // namespace
-
 RosParameters readRosParameters(const ros::NodeHandle& pnh, GmclConfig* c) {
-  const RosSource s(pnh);
+  const bim_map_server::RosParameterSource s(pnh);
   RosParameters r;
   s.get("global_frame_id", &r.global_frame_id);
   s.get("odom_frame_id", &r.odom_frame_id);

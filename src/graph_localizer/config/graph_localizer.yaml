@@ -8,9 +8,10 @@ truncation: 0.05
 occupied_space_weight: 1.0
 translation_weight: 0.1
 rotation_weight: 0.1
-window_size: 30
+point_sigma: 0.01              # m: assumed wall-distance noise of a scan point (a match's information)
+window_size: 60
 odometry_translation_sigma_per_meter: 0.03
-odometry_rotation_sigma_per_radian: 0.05
+odometry_rotation_sigma_per_radian: 0.1
 use_local_submap: true
 local_submap_weight: 0.5
 motion_filter_max_time_seconds: 0.5
@@ -23,6 +24,9 @@ global_localization_min_score: 0.6
 lost_score: 0.1
 lost_score_relative: 0.6
 lost_timeout: 2.0
+lost_min_violation: 0.05        # a low score is lost only if the scan contradicts the pose (behind walls) ...
+lost_min_contradicting_nodes: 3
+lost_timeout_unexplained: 10.0  # ... or stays low this long
 initial_search_timeout: 1.0    # s: a given pose whose search finds nothing is taken as is (odometry-propagated)
 relocalization_margin: 0.25    # a relocalization candidate must score this much more than the tracked pose
 max_violation_fraction: 0.1    # ... and have less than this share of its scan behind walls (clutter only shortens beams)

@@ -1,15 +1,15 @@
-#include "graph_localizer/ros_params.h"
+#include "graph_localizer/config_reader.h"
 
 namespace graph_localizer {
 
 namespace {
 template <class T>
-void get(const ros::NodeHandle& nh, const std::string& name, T* value) {
-  nh.param(name, *value, *value);
+void get(const bim_map_server::ParameterSource& source, const std::string& name, T* value) {
+  source.get(name, value);
 }
 }  // namespace
 
-LocalizerConfig readLocalizerConfig(const ros::NodeHandle& p) {
+LocalizerConfig readLocalizerConfig(const bim_map_server::ParameterSource& p) {
   LocalizerConfig c;
   get(p, "min_range", &c.scan.min_range);
   get(p, "max_range", &c.scan.max_range);
@@ -48,6 +48,9 @@ LocalizerConfig readLocalizerConfig(const ros::NodeHandle& p) {
   get(p, "lost_score", &c.lost_score);
   get(p, "lost_score_relative", &c.lost_score_relative);
   get(p, "lost_timeout", &c.lost_timeout);
+  get(p, "lost_min_violation", &c.lost_min_violation);
+  get(p, "lost_min_contradicting_nodes", &c.lost_min_contradicting_nodes);
+  get(p, "lost_timeout_unexplained", &c.lost_timeout_unexplained);
   get(p, "handoff_max_violation_fraction", &c.handoff_max_violation_fraction);
   get(p, "relocalization_margin", &c.relocalization_margin);
   get(p, "initial_search_timeout", &c.initial_search_timeout);
@@ -58,7 +61,7 @@ LocalizerConfig readLocalizerConfig(const ros::NodeHandle& p) {
   return c;
 }
 
-TransformSmootherOptions readSmootherOptions(const ros::NodeHandle& p) {
+TransformSmootherOptions readSmootherOptions(const bim_map_server::ParameterSource& p) {
   TransformSmootherOptions o;
   get(p, "tf_max_translation_rate", &o.max_translation_rate);
   get(p, "tf_max_rotation_rate", &o.max_rotation_rate);

@@ -47,6 +47,7 @@ void GraphLocalizer::reset() {
   global_ = false;
   state_ = LocalizerState::kIdle;
   below_since_ = lost_since_ = -1.0;
+  contradicting_nodes_ = 0;
   typical_score_ = 0.0;
   typical_stamp_ = -1.0;
   last_ = LocalizerUpdate();
@@ -80,11 +81,27 @@ double GraphLocalizer::trackingScore(const Pose2& pose, const std::vector<Eigen:
 
 double GraphLocalizer::violationFraction(const Pose2& pose, const std::vector<Eigen::Vector2d>& points) const {
   if (points.empty()) return 0.0;
-  // The fused grid's signed distance saturates at its truncation t (t·tanh(d/t)); compare in that scale.
-  const double t = config_.grid.truncation;
-  const double limit = -t * std::tanh(config_.violation_distance / t);
+  // A point is behind a wall when it lies more than violation_distance beyond the known free space and its beam
+  // crossed a wall cell on the way: depth beyond the free space, not the matcher's signed distance (that
+  // saturates at the truncation, and a pose-graph map's grid knows only a wall's first row, so a point 1 m
+  // outside the building read as 2 cm behind a wall), and the crossed wall so that returns from space the map
+  // never observed (a room Cartographer's robot did not enter) do not count.
+  const MatchingGrid& grid = map_->merged();
+  const Eigen::Vector2d origin = pose.translation();
+  const double step = 0.5 * grid.resolution();
   size_t beyond = 0;
-  for (const auto& p : points) beyond += map_->merged().signedDistanceAt(pose * p) < limit;
+  for (const auto& p : points) {
+    const Eigen::Vector2d end = pose * p;
+    if (!(grid.depthBeyondFreeAt(end) > config_.violation_distance)) continue;
+    const Eigen::Vector2d ray = end - origin;
+    const int steps = static_cast<int>(std::ceil(ray.norm() / step));
+    for (int k = 1; k < steps; ++k) {
+      if (grid.wallDistanceAt(origin + ray * (static_cast<double>(k) / steps)) == 0.0) {
+        ++beyond;
+        break;
+      }
+    }
+  }
   return static_cast<double>(beyond) / points.size();
 }
 
@@ -116,6 +133,7 @@ bool GraphLocalizer::initialize(double stamp, const std::vector<Eigen::Vector2d>
   window_.setAnchorCovariance((m.information + vague).inverse());
   state_ = LocalizerState::kTracking;
   below_since_ = lost_since_ = -1.0;
+  contradicting_nodes_ = 0;
   pending_pose_.reset();
   global_ = false;
   last_.state = state_;
@@ -235,17 +253,22 @@ LocalizerUpdate GraphLocalizer::addScan(double stamp, const std::vector<Eigen::V
     typical_score_ += a * (u.score - typical_score_);
     typical_stamp_ = stamp;
   }
+  const bool contradicted_now = u.violation >= config_.lost_min_violation;
   if (u.score < threshold) {
-    if (below_since_ < 0.0) below_since_ = stamp;
+    if (below_since_ < 0.0) below_since_ = stamp, contradicting_nodes_ = 0;
+    contradicting_nodes_ += contradicted_now;
   } else {
     below_since_ = -1.0;
   }
-  if (state_ == LocalizerState::kTracking && below_since_ >= 0.0 && stamp - below_since_ > config_.lost_timeout) {
+  // Lost: a low score that the scan contradicts (points behind walls), or that lasts unexplained.
+  const bool contradicted = contradicting_nodes_ >= config_.lost_min_contradicting_nodes;
+  if (state_ == LocalizerState::kTracking && below_since_ >= 0.0 && stamp - below_since_ > config_.lost_timeout &&
+      (contradicted || stamp - below_since_ > config_.lost_timeout_unexplained)) {
     state_ = LocalizerState::kLost;
     lost_since_ = stamp;
     u.event = "lost";
   } else if (state_ == LocalizerState::kLost) {
-    if (below_since_ < 0.0) {
+    if (below_since_ < 0.0 && !contradicted_now) {
       state_ = LocalizerState::kTracking;
       u.event = "recovered";
     } else if (stamp - last_search_stamp_ >= config_.relocalization_period &&

@@ -21,10 +21,11 @@
 #include <pluginlib/class_list_macros.hpp>
 
 #include "bim_map_server/ros_conversions.h"
+#include "bim_map_server/ros_parameter_source.h"
 #include "bim_map_server/storey_set.h"
 #include "graph_localizer/LocalizationStatus.h"
+#include "graph_localizer/config_reader.h"
 #include "graph_localizer/graph_localizer.h"
-#include "graph_localizer/ros_params.h"
 #include "graph_localizer/scan_preprocessor.h"
 #include "graph_localizer/transform_smoother.h"
 #include "graph_localizer/visualization.h"
@@ -72,9 +73,10 @@ class GraphLocalizerNodelet : public nodelet::Nodelet {
     pnh.param("transform_tolerance", transform_tolerance_, 0.1);
     pnh.param("wait_for_handoff", wait_for_handoff_, false);
     pnh.param("initial_pose_search", initial_pose_search_, true);
-    config_ = readLocalizerConfig(pnh);
+    const bim_map_server::RosParameterSource params(pnh);
+    config_ = readLocalizerConfig(params);
     preprocessor_ = ScanPreprocessor(config_.scan);
-    smoother_ = TransformSmoother(readSmootherOptions(pnh));
+    smoother_ = TransformSmoother(readSmootherOptions(params));
 
     status_pub_ = nh.advertise<LocalizationStatus>("graph_localizer/status", 1, true);
     pose_pub_ = nh.advertise<geometry_msgs::PoseWithCovarianceStamped>("graph_pose", 100, true);

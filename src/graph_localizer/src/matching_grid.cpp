@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <opencv2/imgproc.hpp>
 
 namespace graph_localizer {
@@ -42,12 +43,14 @@ MatchingGrid::MatchingGrid(int width, int height, double resolution, const Eigen
   const double inv2s2 = 1.0 / (2.0 * options.likelihood_sigma * options.likelihood_sigma);
   distance_.resize(n_cells);
   wall_distance_.resize(n_cells);
+  beyond_depth_.resize(n_cells);
   likelihood_.resize(n_cells);
   for (int y = 0; y < height; ++y)
     for (int x = 0; x < width; ++x) {
       const size_t i = static_cast<size_t>(y) * width + x;
       const double d = free(y, x) ? (to_boundary(y, x) - 0.5) * resolution : -(to_free(y, x) - 0.5) * resolution;
       distance_[i] = t * std::tanh(d / t);
+      beyond_depth_[i] = static_cast<float>(std::max(0.0, -d));
       const double dw = not_wall(y, x) ? std::max(0.0, (to_wall(y, x) - 0.5) * resolution) : 0.0;
       wall_distance_[i] = static_cast<float>(dw);
       likelihood_[i] = static_cast<float>(std::exp(-dw * dw * inv2s2));
@@ -108,6 +111,14 @@ double MatchingGrid::wallDistanceAt(const Eigen::Vector2d& world) const {
   const int y = static_cast<int>(std::floor(g.y() / resolution_));
   if (x < 0 || y < 0 || x >= width_ || y >= height_) return 1e9;
   return wall_distance_[static_cast<size_t>(y) * width_ + x];
+}
+
+double MatchingGrid::depthBeyondFreeAt(const Eigen::Vector2d& world) const {
+  const Eigen::Vector2d g = world_to_grid_ * world - origin_;
+  const int x = static_cast<int>(std::floor(g.x() / resolution_));
+  const int y = static_cast<int>(std::floor(g.y() / resolution_));
+  if (x < 0 || y < 0 || x >= width_ || y >= height_) return std::numeric_limits<double>::infinity();
+  return beyond_depth_[static_cast<size_t>(y) * width_ + x];
 }
 
 double MatchingGrid::likelihoodAt(const Eigen::Vector2d& world) const {

@@ -147,3 +147,79 @@ TEST(GraphLocalizer, ReportsLostAfterAKidnappingAndRelocalizes) {
   ASSERT_EQ(loc.state(), LocalizerState::kTracking);
   EXPECT_LT(u.pose.distanceTo(elsewhere), 0.05);
 }
+
+TEST(GraphLocalizer, StaysTrackingWhenFurnitureHidesTheWalls) {
+  // Furniture around the robot (not in the map) hides most walls for 6 s: the score collapses, but no point
+  // lies behind a wall, so the pose is not contradicted and the localizer keeps tracking (it used to report
+  // LOST after lost_timeout, waking GMCL in every furnished room of the bench's scenario 2).
+  LocalizerConfig config;
+  GraphLocalizer loc(world().frozen, config);
+  const Pose2 pose(3.0, 2.5, 0.3);
+  loc.setPose(pose, false);
+  double t = 0.0;
+  LocalizerUpdate u;
+  for (int i = 0; i < 40; ++i, t += 0.1) u = loc.addScan(t, test::scanAt(world().caster, pose), Pose2());
+  ASSERT_EQ(loc.state(), LocalizerState::kTracking);
+  const double open_score = u.score;
+  std::vector<ogm2pgbm::Disc> furniture;
+  for (int k = 0; k < 16; ++k) {
+    const double a = 2.0 * M_PI * k / 16;
+    furniture.push_back({pose.x + 0.9 * std::cos(a), pose.y + 0.9 * std::sin(a), 0.17});
+  }
+  double worst_score = 1.0;
+  for (int i = 0; i < 60; ++i, t += 0.1) {
+    u = loc.addScan(t, test::scanAt(world().caster, pose, nullptr, 0.0, furniture), Pose2());
+    worst_score = std::min(worst_score, u.score);
+    EXPECT_EQ(loc.state(), LocalizerState::kTracking) << "at t = " << t << ", score " << u.score;
+    EXPECT_LT(u.violation, config.lost_min_violation);
+  }
+  EXPECT_LT(worst_score, config.lost_score_relative * open_score);  // the score alone would have read as lost
+  EXPECT_LT(u.pose.distanceTo(pose), 0.05);
+}
+
+TEST(GraphLocalizer, ALowScoreWithoutContradictionIsLostAfterTheUnexplainedTimeout) {
+  LocalizerConfig config;
+  config.lost_timeout_unexplained = 3.0;
+  GraphLocalizer loc(world().frozen, config);
+  const Pose2 pose(3.0, 2.5, 0.3);
+  loc.setPose(pose, false);
+  double t = 0.0;
+  for (int i = 0; i < 40; ++i, t += 0.1) loc.addScan(t, test::scanAt(world().caster, pose), Pose2());
+  ASSERT_EQ(loc.state(), LocalizerState::kTracking);
+  // Boxed in: every beam ends on furniture.
+  std::vector<ogm2pgbm::Disc> furniture;
+  for (int k = 0; k < 40; ++k) {
+    const double a = 2.0 * M_PI * k / 40;
+    furniture.push_back({pose.x + 0.7 * std::cos(a), pose.y + 0.7 * std::sin(a), 0.1});
+  }
+  double lost_at = -1.0;
+  for (int i = 0; i < 60 && lost_at < 0.0; ++i, t += 0.1) {
+    loc.addScan(t, test::scanAt(world().caster, pose, nullptr, 0.0, furniture), Pose2());
+    if (loc.state() == LocalizerState::kLost) lost_at = t - 4.0;
+  }
+  ASSERT_GE(lost_at, 0.0) << "never reported lost";
+  EXPECT_GT(lost_at, config.lost_timeout_unexplained - 0.2);
+  EXPECT_LT(lost_at, config.lost_timeout_unexplained + 1.0);
+}
+
+TEST(GraphLocalizer, AnOdometryJumpPutsTheScanBehindWallsAndReadsAsLost) {
+  // Standing still, the odometry jumps by 0.5 m / 0.25 rad: the scan at the jumped pose passes through walls
+  // (with the matcher's saturating signed distance this was measured as 0 % behind walls: the pose-graph map's
+  // grid ends at the walls' first row).
+  LocalizerConfig config;
+  GraphLocalizer loc(world().frozen, config);
+  const Pose2 pose(4.0, 3.0, 0.3);
+  loc.setPose(pose, false);
+  double t = 0.0;
+  for (int i = 0; i < 40; ++i, t += 0.1) loc.addScan(t, test::scanAt(world().caster, pose), Pose2());
+  ASSERT_EQ(loc.state(), LocalizerState::kTracking);
+  double max_violation = 0.0, lost_at = -1.0;
+  for (int i = 0; i < 60 && lost_at < 0.0; ++i, t += 0.1) {
+    const LocalizerUpdate u = loc.addScan(t, test::scanAt(world().caster, pose), Pose2(0.4, -0.3, 0.25));
+    if (u.new_node && u.pose.distanceTo(pose) > 0.2) max_violation = std::max(max_violation, u.violation);
+    if (loc.state() == LocalizerState::kLost) lost_at = t - 4.0;
+  }
+  EXPECT_GT(max_violation, 0.1);
+  ASSERT_GE(lost_at, 0.0) << "never reported lost";
+  EXPECT_LT(lost_at, config.lost_timeout + 1.5);
+}

@@ -43,6 +43,17 @@ TEST(MatchingGrid, SignedDistanceIsZeroOnTheWallSurface) {
   EXPECT_GT(d(2.0, 2.0), 0.95 * t);                // far from walls: saturated
 }
 
+TEST(MatchingGrid, DepthBeyondTheFreeSpaceGrowsIntoAndPastTheWalls) {
+  // What "behind a wall" is measured with: 0 in the room, the distance to the room inside the outer wall
+  // (whose cells past the first row the pose-graph map never saw), infinite off the grid (outside the building).
+  const MatchingGrid& g = world().frozen->merged();
+  EXPECT_EQ(g.depthBeyondFreeAt(Eigen::Vector2d(2.0, 2.0)), 0.0);
+  EXPECT_NEAR(g.depthBeyondFreeAt(Eigen::Vector2d(0.175, 2.0)), 0.025, 0.01);
+  const double outside = g.depthBeyondFreeAt(Eigen::Vector2d(-0.8, 2.0));
+  EXPECT_GT(outside, 0.5);
+  EXPECT_GT(g.depthBeyondFreeAt(Eigen::Vector2d(-5.0, 2.0)), 1.0);
+}
+
 TEST(CeresScanMatcher, RecoversAKnownOffsetAgainstASubmap) {
   const Pose2 truth(3.0, 2.0, 0.4);
   const auto points = test::scanAt(world().caster, truth);

@@ -9,41 +9,13 @@
 #include <string>
 #include <vector>
 
+#include "bim_map_server/parameter_source.h"
 #include "gmcl_handoff/gmcl_config.h"
 
 namespace gmcl_handoff {
 
-// Where parameter values come from. Each get leaves *value unchanged when the name is not set.
-class ParameterSource {
- public:
-  virtual ~ParameterSource() = default;
-  virtual bool has(const std::string& name) const = 0;
-  virtual void get(const std::string& name, bool* value) const = 0;
-  virtual void get(const std::string& name, int* value) const = 0;
-  virtual void get(const std::string& name, double* value) const = 0;
-  virtual void get(const std::string& name, std::string* value) const = 0;
-};
-
-// `name=value` pairs (command lines, tests). Values that do not parse as the field's type are reported
-// through `error` and leave the default.
-class KeyValueSource : public ParameterSource {
- public:
-  using ErrorFn = std::function<void(const std::string&)>;
-  explicit KeyValueSource(std::map<std::string, std::string> values, ErrorFn error = nullptr);
-  bool has(const std::string& name) const override;
-  void get(const std::string& name, bool* value) const override;
-  void get(const std::string& name, int* value) const override;
-  void get(const std::string& name, double* value) const override;
-  void get(const std::string& name, std::string* value) const override;
-  // Names given but never read by readGmclConfig (typos), after it ran.
-  std::vector<std::string> unused() const;
-
- private:
-  const std::string* find(const std::string& name) const;
-  std::map<std::string, std::string> values_;
-  mutable std::map<std::string, bool> read_;
-  ErrorFn error_;
-};
+using bim_map_server::KeyValueSource;
+using bim_map_server::ParameterSource;
 
 // Reads every filter parameter from `source` into `config` (fields not set keep their values). A value
 // outside its range is reported through `error` and replaced by the default. Returns whether the filter

@@ -5,15 +5,6 @@
 //
 //   gmcl_replay --bag S2-1.bag --map design/STOREY.yaml [--global] [--runs N] [--seed S]
 //               [--set name=value ...] [--csv errors.csv]
-#include <geometry_msgs/PoseStamped.h>
-#include <nav_msgs/Odometry.h>
-#include <rosbag/bag.h>
-#include <rosbag/view.h>
-#include <sensor_msgs/LaserScan.h>
-#include <tf2/LinearMath/Matrix3x3.h>
-#include <tf2/LinearMath/Quaternion.h>
-#include <tf2_msgs/TFMessage.h>
-
 #include <mrpt/math/wrap2pi.h>
 
 #include <algorithm>
@@ -22,6 +13,7 @@
 #include <cstdio>
 #include <fstream>
 #include <map>
+#include <optional>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -30,79 +22,21 @@
 #include "gmcl_handoff/config_reader.h"
 #include "gmcl_handoff/gmcl_filter.h"
 #include "gmcl_handoff/handoff_monitor.h"
+#include "ogm2pgbm/bag_reader.h"
 
 namespace {
 
 using mrpt::math::TPose2D;
 using gmcl_handoff::GmclConfig;
 
-struct Stamped {
-  double t;
-  TPose2D pose;
-};
+TPose2D toTPose(const ogm2pgbm::Pose2D& p) { return TPose2D(p.x, p.y, p.yaw); }
 
-double yawOf(const geometry_msgs::Quaternion& q) {
-  double r, p, y;
-  tf2::Matrix3x3(tf2::Quaternion(q.x, q.y, q.z, q.w)).getRPY(r, p, y);
-  return y;
-}
-
-// Linear interpolation in a time-sorted series; false outside it.
-bool interpolate(const std::vector<Stamped>& s, double t, TPose2D* out) {
-  if (s.empty() || t < s.front().t || t > s.back().t) return false;
-  auto it = std::lower_bound(s.begin(), s.end(), t, [](const Stamped& a, double v) { return a.t < v; });
-  if (it == s.begin()) return *out = it->pose, true;
-  const Stamped& b = *it;
-  const Stamped& a = *(it - 1);
-  const double u = b.t > a.t ? (t - a.t) / (b.t - a.t) : 0.0;
-  out->x = a.pose.x + u * (b.pose.x - a.pose.x);
-  out->y = a.pose.y + u * (b.pose.y - a.pose.y);
-  out->phi = mrpt::math::wrapToPi(a.pose.phi + u * mrpt::math::wrapToPi(b.pose.phi - a.pose.phi));
+// The odometry and true poses at `t`; false outside either recording.
+bool posesAt(const ogm2pgbm::RecordedRun& rec, double t, TPose2D* odom, TPose2D* truth) {
+  ogm2pgbm::Pose2D o, g;
+  if (!ogm2pgbm::RecordedRun::at(rec.odom, t, &o) || !ogm2pgbm::RecordedRun::at(rec.truth, t, &g)) return false;
+  *odom = toTPose(o), *truth = toTPose(g);
   return true;
-}
-
-struct Recording {
-  std::vector<sensor_msgs::LaserScan> scans;
-  std::vector<Stamped> odom, truth;
-  std::map<std::string, TPose2D> mounts;  // laser frame -> pose in base_link (tf_static)
-  std::string base_frame = "base_link";
-};
-
-Recording readBag(const std::string& path, const std::string& scan_topic, const std::string& odom_topic,
-                  const std::string& truth_topic) {
-  Recording r;
-  rosbag::Bag bag;
-  bag.open(path, rosbag::bagmode::Read);  // throws rosbag::BagException naming the problem
-  rosbag::View view(bag);
-  for (const rosbag::MessageInstance& m : view) {
-    const std::string& topic = m.getTopic();
-    if (topic == scan_topic) {
-      if (auto s = m.instantiate<sensor_msgs::LaserScan>()) r.scans.push_back(*s);
-    } else if (topic == odom_topic) {
-      if (auto o = m.instantiate<nav_msgs::Odometry>()) {
-        const auto& p = o->pose.pose;
-        r.odom.push_back({o->header.stamp.toSec(), TPose2D(p.position.x, p.position.y, yawOf(p.orientation))});
-        r.base_frame = o->child_frame_id.empty() ? r.base_frame : o->child_frame_id;
-      }
-    } else if (topic == truth_topic) {
-      if (auto g = m.instantiate<geometry_msgs::PoseStamped>()) {
-        const auto& p = g->pose;
-        r.truth.push_back({g->header.stamp.toSec(), TPose2D(p.position.x, p.position.y, yawOf(p.orientation))});
-      }
-    } else if (topic == "/tf_static") {
-      if (auto tf = m.instantiate<tf2_msgs::TFMessage>())
-        for (const auto& t : tf->transforms)
-          r.mounts[t.child_frame_id] = TPose2D(t.transform.translation.x, t.transform.translation.y,
-                                               yawOf(t.transform.rotation));
-    }
-  }
-  auto by_time = [](const Stamped& a, const Stamped& b) { return a.t < b.t; };
-  std::stable_sort(r.odom.begin(), r.odom.end(), by_time);
-  std::stable_sort(r.truth.begin(), r.truth.end(), by_time);
-  if (r.scans.empty()) throw std::runtime_error(path + ": no sensor_msgs/LaserScan on " + scan_topic);
-  if (r.odom.size() < 2) throw std::runtime_error(path + ": no nav_msgs/Odometry on " + odom_topic);
-  if (r.truth.size() < 2) throw std::runtime_error(path + ": no geometry_msgs/PoseStamped on " + truth_topic);
-  return r;
 }
 
 struct RunResult {
@@ -115,7 +49,7 @@ struct RunResult {
   double particles = 0.0;  // summed over updates
 };
 
-RunResult run(const Recording& rec, const bim_map_server::OccupancyMap& map, GmclConfig config, bool global,
+RunResult run(const ogm2pgbm::RecordedRun& rec, const bim_map_server::OccupancyMap& map, GmclConfig config, bool global,
               const TPose2D& start, bool until_converged) {
   gmcl_handoff::GmclFilter filter(config);
   filter.setMap(map);
@@ -134,7 +68,7 @@ RunResult run(const Recording& rec, const bim_map_server::OccupancyMap& map, Gmc
   for (const auto& msg : rec.scans) {
     const double t = msg.header.stamp.toSec();
     TPose2D odom, truth;
-    if (!interpolate(rec.odom, t, &odom) || !interpolate(rec.truth, t, &truth)) continue;
+    if (!posesAt(rec, t, &odom, &truth)) continue;
     auto mount = rec.mounts.find(msg.header.frame_id);
     gmcl_handoff::RangeScan scan;
     scan.stamp = t;
@@ -143,7 +77,7 @@ RunResult run(const Recording& rec, const bim_map_server::OccupancyMap& map, Gmc
     scan.range_min = msg.range_min;
     scan.range_max = msg.range_max;
     scan.ranges = msg.ranges;
-    scan.laser_pose = mount == rec.mounts.end() ? TPose2D() : mount->second;
+    scan.laser_pose = mount == rec.mounts.end() ? TPose2D() : toTPose(mount->second);
     const auto rep = filter.process(odom, scan);
     out.cpu_seconds += rep.seconds;
     if (!rep.updated) continue;
@@ -217,7 +151,8 @@ int usage(const char* why) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  std::string bag_path, map_path, csv_path, scan_topic = "/scan", odom_topic = "/odom", truth_topic = "/ground_truth";
+  std::string bag_path, map_path, csv_path;
+  ogm2pgbm::RecordedRunTopics topics;
   bool global = false, until_converged = false;
   int runs = 1;
   unsigned seed = 1;
@@ -236,14 +171,12 @@ int main(int argc, char** argv) {
       else if (a == "--runs") runs = std::stoi(value());
       else if (a == "--seed") seed = static_cast<unsigned>(std::stoul(value()));
       else if (a == "--csv") csv_path = value();
-      else if (a == "--scan") scan_topic = value();
-      else if (a == "--odom") odom_topic = value();
-      else if (a == "--truth") truth_topic = value();
+      else if (a == "--scan") topics.scan = value();
+      else if (a == "--odom") topics.odom = value();
+      else if (a == "--truth") topics.truth = value();
       else if (a == "--set") {
         const std::string kv = value();
-        const size_t eq = kv.find('=');
-        if (eq == std::string::npos || eq == 0) return usage(("--set " + kv + ": expected name=value").c_str());
-        sets[kv.substr(0, eq)] = kv.substr(eq + 1);
+        if (!gmcl_handoff::KeyValueSource::parseAssignment(kv, &sets)) return usage(("--set " + kv + ": expected name=value").c_str());
       } else if (a == "-h" || a == "--help") return usage("");
       else return usage(("unknown argument " + a).c_str());
     } catch (const std::exception& e) {
@@ -270,17 +203,17 @@ int main(int argc, char** argv) {
   }
   if (bad) return 2;
 
-  Recording rec;
+  std::optional<ogm2pgbm::RecordedRun> loaded;
   bim_map_server::OccupancyMap map;
   try {
     map = bim_map_server::loadMap(map_path);
-    rec = readBag(bag_path, scan_topic, odom_topic, truth_topic);
+    loaded = ogm2pgbm::readRecordedRun(bag_path, topics);
   } catch (const std::exception& e) {
     std::fprintf(stderr, "gmcl_replay: %s\n", e.what());
     return 1;
   }
-  TPose2D start;
-  if (!interpolate(rec.truth, rec.scans.front().header.stamp.toSec(), &start)) start = rec.truth.front().pose;
+  const ogm2pgbm::RecordedRun& rec = *loaded;
+  const TPose2D start = toTPose(rec.truth.at(rec.scans.front().header.stamp.toSec()));
   const double duration = rec.scans.back().header.stamp.toSec() - rec.scans.front().header.stamp.toSec();
   std::printf("bag %s: %zu scans over %.1f s; map %s; %s, %d run(s) from seed %u\n", bag_path.c_str(),
               rec.scans.size(), duration, map_path.c_str(), global ? "global localization" : "tracking", runs, seed);

@@ -17,7 +17,7 @@ struct CeresScanMatcherOptions {
   double rotation_weight = 0.1;        // pull towards the prior heading [1/rad]
   int max_num_iterations = 20;
   // Assumed std of a point's distance to its wall [m], for the information matrix of a match.
-  double point_sigma = 0.02;
+  double point_sigma = 0.01;  // bench S2-1 0.02 -> 0.01 (with window_size 60): rotational RMSE 0.68 -> 0.49 deg
   // Scan points are not independent (a wall is one observation, not hundreds): the information of a match is
   // that of this many independent points, at most.
   double max_independent_points = 30.0;

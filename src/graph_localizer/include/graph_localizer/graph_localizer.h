@@ -78,6 +78,7 @@ class GraphLocalizer {
   bool global_ = false;
   double last_search_stamp_ = -1e300;
   double below_since_ = -1.0;  // stamp since which the score is below lost_score, < 0 when fine
+  int contradicting_nodes_ = 0;  // nodes since below_since_ with lost_min_violation of their scan behind walls
   double lost_since_ = -1.0;
   double typical_score_ = 0.0;   // slow average of the score while tracking well
   double typical_stamp_ = -1.0;

@@ -47,6 +47,16 @@ struct LocalizerConfig {
   double lost_score_relative = 0.6;
   double typical_score_time_constant = 20.0;     // s
   double lost_timeout = 2.0;                     // s
+  // A low score alone does not mean lost: in a room whose walls furniture hides, the true pose scores low too.
+  // Lost also needs evidence against the pose: at least lost_min_contradicting_nodes nodes of the low stretch
+  // with lost_min_violation or more of their scan behind the map's walls (see violation_distance); a low score
+  // without it counts as lost only after lost_timeout_unexplained. Back to tracking needs both a good score and
+  // less than lost_min_violation behind walls. (Bench S2-1, at the true pose: violation p99 0.007, max 0.023;
+  // after a kidnapping 0.3-0.8. Violations alone, with a good score, are not lost: a map that is off the
+  // building by more than violation_distance in places, like a SLAM map with drift, has them at the true pose.)
+  double lost_min_violation = 0.05;
+  int lost_min_contradicting_nodes = 3;
+  double lost_timeout_unexplained = 10.0;        // s
   // A relocalization candidate (while lost) must score at least the lost threshold and this much more than
   // the tracked pose, and have less than max_violation_fraction of its scan behind the map's walls (further
   // than violation_distance behind the free space's boundary): furniture, clutter and people only shorten

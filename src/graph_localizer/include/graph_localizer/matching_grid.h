@@ -55,6 +55,10 @@ class MatchingGrid {
   // Distance [m] from a map-frame point to the nearest wall cell's surface (nearest cell; 0 in walls; large
   // outside the grid). What the tracking score counts inliers with.
   double wallDistanceAt(const Eigen::Vector2d& world) const;
+  // How deep [m] a map-frame point lies beyond the known free space: 0 in free cells, else the distance to the
+  // nearest free cell's boundary; infinite outside the grid (a pose-graph map's grid ends at the first row of
+  // its outer walls). Not truncated: what "behind a wall" tests use (the signed distance saturates a cell deep).
+  double depthBeyondFreeAt(const Eigen::Vector2d& world) const;
   // Hit likelihood in [0, 1] at a map-frame point (nearest cell); 0 outside the grid.
   double likelihoodAt(const Eigen::Vector2d& world) const;
 
@@ -79,6 +83,7 @@ class MatchingGrid {
   Pose2 grid_to_world_, world_to_grid_;
   std::vector<double> distance_;   // truncated signed distance per cell [m]
   std::vector<float> wall_distance_;  // distance to the nearest wall cell [m]
+  std::vector<float> beyond_depth_;   // distance of a not-free cell to the free space [m], 0 in free cells
   std::vector<float> likelihood_;
   std::unique_ptr<ceres::Grid2D<double, 1>> grid2d_;
   std::unique_ptr<ceres::BiCubicInterpolator<ceres::Grid2D<double, 1>>> interpolator_;

@@ -11,13 +11,13 @@
 namespace graph_localizer {
 
 struct SlidingWindowOptions {
-  int window_size = 30;                       // nodes kept; the oldest carries a prior from earlier windows
+  int window_size = 60;                       // nodes kept (~3-30 s); the oldest carries a prior from earlier windows
   // Odometry noise per edge: a floor plus a share of the motion (wheel slip grows with distance and turns;
   // conservative so that scans, not odometry, decide).
   double odometry_translation_sigma = 0.005;  // m
   double odometry_translation_sigma_per_meter = 0.03;  // wheel odometry drifts ~2 %; trusting it carries the pose through rooms whose walls furniture hides
   double odometry_rotation_sigma = 0.002;     // rad
-  double odometry_rotation_sigma_per_radian = 0.05;
+  double odometry_rotation_sigma_per_radian = 0.1;
   // Robust loss on match constraints (Cauchy, in units of the constraint's standard deviation): a bad match
   // (clutter, people) is down-weighted instead of dragging the window.
   double match_loss_scale = 3.0;

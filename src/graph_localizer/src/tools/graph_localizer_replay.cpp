@@ -1,0 +1,197 @@
+// graph_localizer_replay: runs the graph localizer core on a recorded bag (a bench sequence or a robot's bag with
+// ground truth), as fast as one thread can, without ROS nodes: tracking accuracy against the bag's ground truth
+// and the per-scan processing time (preprocessing + localizer, what the nodelet's processing_time reports minus
+// tf lookups). The same core and parameter names as the nodelet (README.md), given as name=value.
+//
+//   graph_localizer_replay --bag S2-1.bag --pbstream MAP.pbstream [--global] [--set name=value ...]
+//                          [--csv errors.csv] [--scan /scan] [--odom /odom] [--truth /ground_truth]
+//
+// Pin it to one core for the timing figures: taskset -c 0 graph_localizer_replay ...
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <map>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "bim_map_server/parameter_source.h"
+#include "graph_localizer/config_reader.h"
+#include "graph_localizer/graph_localizer.h"
+#include "graph_localizer/scan_preprocessor.h"
+#include "ogm2pgbm/bag_reader.h"
+
+namespace {
+
+using graph_localizer::Pose2;
+
+Pose2 toPose2(const ogm2pgbm::Pose2D& p) { return Pose2(p.x, p.y, p.yaw); }
+
+double percentile(std::vector<double> v, double q) {
+  if (v.empty()) return NAN;
+  std::sort(v.begin(), v.end());
+  const double pos = q * (v.size() - 1);
+  const size_t i = static_cast<size_t>(pos);
+  return i + 1 < v.size() ? v[i] + (pos - i) * (v[i + 1] - v[i]) : v[i];
+}
+
+double rms(const std::vector<double>& v) {
+  double s = 0.0;
+  for (double x : v) s += x * x;
+  return v.empty() ? NAN : std::sqrt(s / v.size());
+}
+
+int usage(const char* why) {
+  std::fprintf(stderr,
+               "%s\nusage: graph_localizer_replay --bag BAG --pbstream MAP.pbstream [--global] [--set name=value ...]\n"
+               "                              [--csv FILE] [--scan /scan] [--odom /odom] [--truth /ground_truth]\n"
+               "  Tracking (default): starts at the bag's first true pose (as initial_pose_* with the search);\n"
+               "  --global: no initial pose (whole-map search). Prints the RMSE over the tracked scans, the final\n"
+               "  error, lost episodes and the processing time per scan and per node (median / p99 / max).\n"
+               "  --set: any graph_localizer parameter of README.md (e.g. --set truncation=0.08).\n",
+               why);
+  return 2;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  std::string bag_path, pbstream_path, csv_path;
+  ogm2pgbm::RecordedRunTopics topics;
+  bool global = false;
+  std::map<std::string, std::string> sets;
+  for (int i = 1; i < argc; ++i) {
+    const std::string a = argv[i];
+    if (a == "-h" || a == "--help") return usage("");
+    if (a == "--global") {
+      global = true;
+      continue;
+    }
+    if (i + 1 >= argc) return usage((a + " needs a value").c_str());
+    const std::string v = argv[++i];
+    if (a == "--bag") bag_path = v;
+    else if (a == "--pbstream") pbstream_path = v;
+    else if (a == "--csv") csv_path = v;
+    else if (a == "--scan") topics.scan = v;
+    else if (a == "--odom") topics.odom = v;
+    else if (a == "--truth") topics.truth = v;
+    else if (a == "--set") {
+      if (!bim_map_server::KeyValueSource::parseAssignment(v, &sets))
+        return usage(("--set " + v + ": expected name=value").c_str());
+    } else return usage(("unknown argument " + a).c_str());
+  }
+  if (bag_path.empty() || pbstream_path.empty()) return usage("--bag and --pbstream are required");
+
+  bool bad = false;
+  bim_map_server::KeyValueSource source(sets, [&](const std::string& m) {
+    std::fprintf(stderr, "graph_localizer_replay: %s\n", m.c_str());
+    bad = true;
+  });
+  const graph_localizer::LocalizerConfig config = graph_localizer::readLocalizerConfig(source);
+  for (const auto& name : source.unused()) {
+    std::fprintf(stderr, "graph_localizer_replay: --set %s: no such graph_localizer parameter\n", name.c_str());
+    bad = true;
+  }
+  if (bad) return 2;
+
+  std::optional<ogm2pgbm::RecordedRun> loaded;
+  std::shared_ptr<graph_localizer::FrozenMap> map;
+  const auto load0 = std::chrono::steady_clock::now();
+  try {
+    map = graph_localizer::FrozenMap::load(pbstream_path, config.grid);
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "graph_localizer_replay: %s\n", e.what());
+    return 1;
+  }
+  const double load_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - load0).count();
+  try {
+    loaded = ogm2pgbm::readRecordedRun(bag_path, topics);
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "graph_localizer_replay: %s\n", e.what());
+    return 1;
+  }
+  const ogm2pgbm::RecordedRun& rec = *loaded;
+  const double t0 = rec.scans.front().header.stamp.toSec();
+  const double duration = rec.scans.back().header.stamp.toSec() - t0;
+  std::printf("bag %s: %zu scans (%zu beams) over %.1f s; pbstream %s (%zu submaps, loaded in %.2f s); %s\n",
+              bag_path.c_str(), rec.scans.size(), rec.scans.front().ranges.size(), duration, pbstream_path.c_str(),
+              map->submaps().size(), load_s, global ? "global localization" : "tracking from the true start pose");
+
+  std::ofstream csv;
+  if (!csv_path.empty()) {
+    csv.open(csv_path);
+    if (!csv) {
+      std::fprintf(stderr, "graph_localizer_replay: cannot write %s\n", csv_path.c_str());
+      return 1;
+    }
+    csv << "t,state,x,y,yaw,err_trans_m,err_rot_deg,score,violation,processing_ms,new_node,event\n";
+  }
+
+  graph_localizer::ScanPreprocessor preprocessor(config.scan);
+  graph_localizer::GraphLocalizer localizer(map, config);
+  if (global) localizer.startGlobalLocalization();
+  else localizer.setPose(toPose2(rec.truth.at(t0)), true);
+
+  std::vector<double> err_t, err_r, scan_ms, node_ms;
+  double first_tracking = -1.0, final_error = NAN, final_rot = NAN, worst = 0.0;
+  int lost_episodes = 0, skipped = 0;
+  graph_localizer::LocalizerState previous = localizer.state();
+  const auto wall0 = std::chrono::steady_clock::now();
+  for (const auto& msg : rec.scans) {
+    const double t = msg.header.stamp.toSec();
+    ogm2pgbm::Pose2D odom, truth;
+    if (!ogm2pgbm::RecordedRun::at(rec.odom, t, &odom) || !ogm2pgbm::RecordedRun::at(rec.truth, t, &truth)) {
+      ++skipped;
+      continue;
+    }
+    auto mount = rec.mounts.find(msg.header.frame_id);
+    const Pose2 laser = mount == rec.mounts.end() ? Pose2() : toPose2(mount->second);
+    const auto c0 = std::chrono::steady_clock::now();
+    graph_localizer::ScanStats stats;
+    const auto points = preprocessor.process(msg.ranges, msg.angle_min, msg.angle_increment, msg.range_min,
+                                             msg.range_max, laser, &stats);
+    if (points.empty() || !stats.bad_geometry.empty()) {
+      ++skipped;
+      continue;
+    }
+    const graph_localizer::LocalizerUpdate u = localizer.addScan(t, points, toPose2(odom));
+    const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - c0).count();
+    scan_ms.push_back(ms);
+    if (u.new_node) node_ms.push_back(ms);
+    if (u.state == graph_localizer::LocalizerState::kLost && previous != graph_localizer::LocalizerState::kLost)
+      ++lost_episodes;
+    previous = u.state;
+    // Errors of every pose (the CSV shows them while lost too); the figures count the tracked ones.
+    const double et = u.has_pose ? std::hypot(u.pose.x - truth.x, u.pose.y - truth.y) : NAN;
+    const double er = u.has_pose ? std::abs(graph_localizer::normalizeAngle(u.pose.yaw - truth.yaw)) * 180.0 / M_PI : NAN;
+    if (u.state == graph_localizer::LocalizerState::kTracking && u.has_pose) {
+      if (first_tracking < 0.0) first_tracking = t - t0;
+      err_t.push_back(et), err_r.push_back(er);
+      worst = std::max(worst, et);
+      final_error = et, final_rot = er;
+    }
+    if (csv)
+      csv << t - t0 << ',' << graph_localizer::toString(u.state) << ',' << u.pose.x << ',' << u.pose.y << ','
+          << u.pose.yaw << ',' << et << ',' << er << ',' << u.score << ',' << u.violation << ',' << ms << ','
+          << u.new_node << ',' << u.event << '\n';
+  }
+  const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
+  if (err_t.empty()) {
+    std::printf("never tracking: %zu scans processed, %d skipped, %d lost episodes\n", scan_ms.size(), skipped,
+                lost_episodes);
+    return 3;
+  }
+  std::printf("tracking from %.2f s on %zu of %zu scans: RMSE %.2f cm / %.3f deg, median %.2f cm / %.3f deg, "
+              "p99 %.2f cm / %.3f deg, max %.2f cm, final %.2f cm / %.3f deg; %d lost episode(s), %d scan(s) skipped\n",
+              first_tracking, err_t.size(), rec.scans.size(), 100.0 * rms(err_t), rms(err_r),
+              100.0 * percentile(err_t, 0.5), percentile(err_r, 0.5), 100.0 * percentile(err_t, 0.99),
+              percentile(err_r, 0.99), 100.0 * worst, 100.0 * final_error, final_rot, lost_episodes, skipped);
+  std::printf("processing time per scan: median %.3f ms, p99 %.3f ms, max %.3f ms; per node (%zu): median %.3f ms, "
+              "p99 %.3f ms, max %.3f ms; %.1f s wall for %.1f s of data (%.0fx real time)\n",
+              percentile(scan_ms, 0.5), percentile(scan_ms, 0.99), percentile(scan_ms, 1.0), node_ms.size(),
+              percentile(node_ms, 0.5), percentile(node_ms, 0.99), percentile(node_ms, 1.0), wall, duration,
+              duration / std::max(wall, 1e-9));
+  return 0;
+}
