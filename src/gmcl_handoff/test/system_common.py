@@ -4,6 +4,7 @@ manager, and the system's pose error (tf map -> odom composed with odometry, aga
 import bisect
 import math
 import os
+import shutil
 import signal
 import subprocess
 import sys
@@ -15,6 +16,16 @@ MANAGER = "/localization_manager"
 # Both localizers post-date map -> odom by transform_tolerance (0.1 s by default): the scan's time is the stamp
 # minus this.
 TRANSFORM_TOLERANCE = 0.1
+
+
+def remove_work(work, label):
+    """Deletes a test's work folder, or keeps it and says where when SYSTEM_TEST_KEEP is set."""
+    if not work:
+        return
+    if os.environ.get("SYSTEM_TEST_KEEP"):
+        print("[%s] kept %s" % (label, work), file=sys.stderr)
+    else:
+        shutil.rmtree(work, ignore_errors=True)
 
 
 def yaw_of(q):

@@ -24,7 +24,6 @@ The measured times to recover are printed.
 import bisect
 import math
 import os
-import shutil
 import subprocess
 import sys
 import tempfile
@@ -163,16 +162,12 @@ class FaultsTest(unittest.TestCase):
         except BaseException:
             sc.stop_group(cls.play)
             sc.stop_group(cls.launch)
-            if cls.work:
-                shutil.rmtree(cls.work, ignore_errors=True)
+            sc.remove_work(cls.work, "faults test")
             raise
 
     @classmethod
     def tearDownClass(cls):
-        if os.environ.get("SYSTEM_TEST_KEEP"):
-            print("[faults test] kept %s" % cls.work, file=sys.stderr)
-        else:
-            shutil.rmtree(cls.work, ignore_errors=True)
+        sc.remove_work(cls.work, "faults test")
 
     @classmethod
     def run_system(cls):

@@ -10,7 +10,6 @@ no node died.
 """
 import math
 import os
-import shutil
 import subprocess
 import sys
 import tempfile
@@ -24,7 +23,8 @@ from geometry_msgs.msg import PoseStamped, PoseWithCovarianceStamped
 from graph_localizer.msg import LocalizationStatus
 from tf2_msgs.msg import TFMessage
 
-from system_common import NODES, bench_run, node_alive, scan_subscribed, start_localization, stop_group, yaw_of
+from system_common import (NODES, bench_run, node_alive, remove_work, scan_subscribed, start_localization, stop_group,
+                           yaw_of)
 
 PKG = "gmcl_handoff"
 
@@ -87,8 +87,7 @@ class SystemTest(unittest.TestCase):
             cls.run_system()
         except BaseException:
             stop_group(cls.launch)
-            if cls.work:
-                shutil.rmtree(cls.work, ignore_errors=True)
+            remove_work(cls.work, "system test")
             raise
 
     @classmethod
@@ -128,10 +127,7 @@ class SystemTest(unittest.TestCase):
 
     @classmethod
     def tearDownClass(cls):
-        if os.environ.get("SYSTEM_TEST_KEEP"):
-            print("[system test] kept %s" % cls.work, file=sys.stderr)
-        else:
-            shutil.rmtree(cls.work, ignore_errors=True)
+        remove_work(cls.work, "system test")
 
     @classmethod
     def print_timeline(cls):

@@ -5,7 +5,6 @@ fast through launch/localization.launch. Asserts that the nodelet manager's memo
 does not grow, every scan is localized (the play rate is real-time safe) and no node died. The hour-long run is
 scripts/soak.sh."""
 import os
-import shutil
 import sys
 import tempfile
 import unittest
@@ -13,6 +12,7 @@ import unittest
 import rospy
 import rostest
 
+import system_common
 import system_soak
 
 PKG = "gmcl_handoff"
@@ -33,16 +33,13 @@ class SoakTest(unittest.TestCase):
         try:
             cls.out = system_soak.Soak(cls.args).run()
         except BaseException:
-            shutil.rmtree(cls.work, ignore_errors=True)
+            system_common.remove_work(cls.work, "soak test")
             raise
         cls.bad = system_soak.check(cls.out, cls.args)
 
     @classmethod
     def tearDownClass(cls):
-        if os.environ.get("SYSTEM_TEST_KEEP"):
-            print("[soak test] kept %s" % cls.work, file=sys.stderr)
-        else:
-            shutil.rmtree(cls.work, ignore_errors=True)
+        system_common.remove_work(cls.work, "soak test")
 
     def test_memory_flat_after_warmup(self):
         self.assertNotIn("memory", self.bad, self.bad.get("memory"))

@@ -126,7 +126,7 @@ int main(int argc, char** argv) {
       std::fprintf(stderr, "graph_localizer_replay: cannot write %s\n", csv_path.c_str());
       return 1;
     }
-    csv << "t,state,x,y,yaw,err_trans_m,err_rot_deg,score,violation,processing_ms,new_node,event\n";
+    csv << "t,state,x,y,yaw,true_x,true_y,true_yaw,err_trans_m,err_rot_deg,score,violation,processing_ms,new_node,event\n";
   }
 
   graph_localizer::ScanPreprocessor preprocessor(config.scan);
@@ -174,7 +174,7 @@ int main(int argc, char** argv) {
     }
     if (csv)
       csv << t - t0 << ',' << graph_localizer::toString(u.state) << ',' << u.pose.x << ',' << u.pose.y << ','
-          << u.pose.yaw << ',' << et << ',' << er << ',' << u.score << ',' << u.violation << ',' << ms << ','
+          << u.pose.yaw << ',' << truth.x << ',' << truth.y << ',' << truth.yaw << ',' << et << ',' << er << ',' << u.score << ',' << u.violation << ',' << ms << ','
           << u.new_node << ',' << u.event << '\n';
   }
   const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
