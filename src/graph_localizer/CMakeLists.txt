@@ -83,6 +83,7 @@ if(CATKIN_ENABLE_TESTING)
   target_include_directories(test_graph_localizer_node PRIVATE ${catkin_INCLUDE_DIRS})
   # simulate_run is ogm2pgbm's installed tool; found through the catkin prefix of ogm2pgbm.
   find_program(SIMULATE_RUN_EXE simulate_run PATHS ${ogm2pgbm_PREFIX}/lib/ogm2pgbm ${ogm2pgbm_DIR}/../../../lib/ogm2pgbm NO_DEFAULT_PATH)
-  target_compile_definitions(test_graph_localizer_node PRIVATE ${GL_TEST_DEFINITIONS} SIMULATE_RUN="${SIMULATE_RUN_EXE}")
-  add_dependencies(test_graph_localizer_node graph_localizer_nodelet ${PROJECT_NAME}_generate_messages_cpp)
+  target_compile_definitions(test_graph_localizer_node PRIVATE ${GL_TEST_DEFINITIONS} SIMULATE_RUN="${SIMULATE_RUN_EXE}"
+    GRAPH_LOCALIZER_REPLAY="$<TARGET_FILE:graph_localizer_replay>")
+  add_dependencies(test_graph_localizer_node graph_localizer_nodelet graph_localizer_replay ${PROJECT_NAME}_generate_messages_cpp)
 endif()

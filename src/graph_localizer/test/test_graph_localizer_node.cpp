@@ -16,6 +16,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -295,6 +296,44 @@ TEST(GraphLocalizerNode, InitialPoseRelocatesIt) {
   EXPECT_GT(after.n, 300u);
   EXPECT_LT(after.rmse, 0.05);
   unloadLocalizer("gl2");
+}
+
+// The offline replay tool (the README's accuracy and timing figures) runs the same core on the same bag: it
+// tracks within the nodelet's bound, and names a bag it cannot read.
+TEST(GraphLocalizerNode, ReplayToolTracksTheBagAndNamesBadInput) {
+  static Fixture fixture;
+  auto capture = [](const std::string& cmd, int* code) {
+    std::string out;
+    FILE* p = ::popen((cmd + " 2>&1").c_str(), "r");
+    char buf[512];
+    while (p && std::fgets(buf, sizeof buf, p)) out += buf;
+    *code = p ? ::pclose(p) : -1;
+    return out;
+  };
+  int code = 0;
+  const std::string out = capture(std::string(GRAPH_LOCALIZER_REPLAY) + " --bag " + g_dir + "/run.bag --pbstream " +
+                                      g_dir + "/building.pbstream",
+                                  &code);
+  ASSERT_EQ(code, 0) << out;
+  const size_t at = out.find("RMSE ");
+  ASSERT_NE(at, std::string::npos) << out;
+  const double rmse_cm = std::atof(out.c_str() + at + 5);
+  EXPECT_GT(rmse_cm, 0.0) << out;
+  EXPECT_LT(rmse_cm, 3.0) << out;
+  EXPECT_NE(out.find(" 0 lost episode(s)"), std::string::npos) << out;
+  EXPECT_NE(out.find("processing time per scan: median"), std::string::npos) << out;
+
+  const std::string missing = g_dir + "/no_such.bag";
+  const std::string bad = capture(std::string(GRAPH_LOCALIZER_REPLAY) + " --bag " + missing + " --pbstream " + g_dir +
+                                      "/building.pbstream",
+                                  &code);
+  EXPECT_NE(code, 0);
+  EXPECT_NE(bad.find(missing), std::string::npos) << bad;
+  const std::string typo = capture(std::string(GRAPH_LOCALIZER_REPLAY) + " --bag " + g_dir + "/run.bag --pbstream " +
+                                       g_dir + "/building.pbstream --set window_sise=10",
+                                   &code);
+  EXPECT_NE(code, 0);
+  EXPECT_NE(typo.find("window_sise: no such graph_localizer parameter"), std::string::npos) << typo;
 }
 
 TEST(GraphLocalizerNode, TracksOnAMapWrittenByRealCartographer) {
