@@ -88,6 +88,9 @@ double GraphLocalizer::violationFraction(const Pose2& pose, const std::vector<Ei
   // never observed (a room Cartographer's robot did not enter) do not count.
   const MatchingGrid& grid = map_->merged();
   const Eigen::Vector2d origin = pose.translation();
+  // A robot that is itself inside a wall or outside the building contradicts the map with its whole scan
+  // (and its beams would cross no wall on their way out).
+  if (!(grid.depthBeyondFreeAt(origin) <= config_.violation_distance)) return 1.0;
   const double step = 0.5 * grid.resolution();
   size_t beyond = 0;
   for (const auto& p : points) {

@@ -223,3 +223,14 @@ TEST(GraphLocalizer, AnOdometryJumpPutsTheScanBehindWallsAndReadsAsLost) {
   ASSERT_GE(lost_at, 0.0) << "never reported lost";
   EXPECT_LT(lost_at, config.lost_timeout + 1.5);
 }
+
+TEST(GraphLocalizer, ViolationCountsBeamsThroughWallsAndPosesOutsideTheMap) {
+  // At the true pose nothing is behind a wall; 0.5 m / 15 deg off, the scan passes through walls; a pose outside
+  // the building (facing away: none of its beams crosses a wall) is impossible as a whole.
+  GraphLocalizer loc(world().frozen, LocalizerConfig{});
+  const Pose2 truth(3.0, 2.5, 0.3);
+  const auto points = test::scanAt(world().caster, truth);
+  EXPECT_LT(loc.violationFraction(truth, points), 0.01);
+  EXPECT_GT(loc.violationFraction(truth * Pose2(0.5, 0.0, 0.26), points), 0.1);
+  EXPECT_EQ(loc.violationFraction(Pose2(-2.0, 4.0, M_PI), points), 1.0);
+}

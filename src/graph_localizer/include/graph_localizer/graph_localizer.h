@@ -44,6 +44,10 @@ class GraphLocalizer {
   // One scan: `points` in the robot frame (base_link), `odom` the odometry pose of the robot at the scan time.
   LocalizerUpdate addScan(double stamp, const std::vector<Eigen::Vector2d>& points, const Pose2& odom);
 
+  // Share of `points` (robot frame) at `pose` that lie behind the map's walls (see violation_distance); 1 when
+  // the pose itself is not in the map's free space.
+  double violationFraction(const Pose2& pose, const std::vector<Eigen::Vector2d>& points) const;
+
   LocalizerState state() const { return state_; }
   const LocalizerUpdate& last() const { return last_; }
   const SlidingWindow& window() const { return window_; }
@@ -60,7 +64,6 @@ class GraphLocalizer {
                  const Pose2& center, double linear, double angular, const Acceptance& accept = nullptr);
   std::vector<MatchTarget> frozenTargets(const Pose2& pose) const;
   double trackingScore(const Pose2& pose, const std::vector<Eigen::Vector2d>& points) const;
-  double violationFraction(const Pose2& pose, const std::vector<Eigen::Vector2d>& points) const;
   std::vector<Eigen::Vector2d> thin(const std::vector<Eigen::Vector2d>& points, size_t n) const;
 
   std::shared_ptr<const FrozenMap> map_;
