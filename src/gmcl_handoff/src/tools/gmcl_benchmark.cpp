@@ -22,23 +22,17 @@
 #include "gmcl_handoff/gmcl_filter.h"
 #include "gmcl_handoff/handoff_monitor.h"
 #include "gmcl_handoff/simulation.h"
+#include "ogm2pgbm/statistics.h"
 
 namespace {
 
 using gmcl_handoff::GmclConfig;
 using gmcl_handoff::GmclFilter;
 namespace sim = gmcl_handoff::sim;
+using ogm2pgbm::percentile;
 
 double seconds(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-}
-
-double percentile(std::vector<double> v, double q) {
-  if (v.empty()) return std::numeric_limits<double>::quiet_NaN();
-  std::sort(v.begin(), v.end());
-  const double pos = q * (v.size() - 1);
-  const size_t i = static_cast<size_t>(pos);
-  return i + 1 < v.size() ? v[i] + (pos - i) * (v[i + 1] - v[i]) : v[i];
 }
 
 // A map of `cells` x `cells` with the building of `map` scaled up (nearest neighbour): the same free

@@ -23,11 +23,14 @@
 #include "gmcl_handoff/gmcl_filter.h"
 #include "gmcl_handoff/handoff_monitor.h"
 #include "ogm2pgbm/bag_reader.h"
+#include "ogm2pgbm/statistics.h"
 
 namespace {
 
 using mrpt::math::TPose2D;
 using gmcl_handoff::GmclConfig;
+using ogm2pgbm::percentile;
+using ogm2pgbm::rms;
 
 TPose2D toTPose(const ogm2pgbm::Pose2D& p) { return TPose2D(p.x, p.y, p.yaw); }
 
@@ -117,21 +120,6 @@ double convergenceTime(const RunResult& r) {
     else if (next_bad > r.t[k] + 2.0 && r.t.back() >= r.t[k] + 2.0) tc = r.t[k];
   }
   return tc;
-}
-
-double percentile(std::vector<double> v, double q) {
-  if (v.empty()) return NAN;
-  std::sort(v.begin(), v.end());
-  const double pos = q * (v.size() - 1);
-  const size_t i = static_cast<size_t>(pos);
-  return i + 1 < v.size() ? v[i] + (pos - i) * (v[i + 1] - v[i]) : v[i];
-}
-
-double rms(const std::vector<double>& v, size_t from = 0) {
-  double s = 0.0;
-  size_t n = 0;
-  for (size_t i = from; i < v.size(); ++i) s += v[i] * v[i], ++n;
-  return n ? std::sqrt(s / n) : NAN;
 }
 
 int usage(const char* why) {

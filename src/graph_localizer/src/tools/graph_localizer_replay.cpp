@@ -22,26 +22,15 @@
 #include "graph_localizer/graph_localizer.h"
 #include "graph_localizer/scan_preprocessor.h"
 #include "ogm2pgbm/bag_reader.h"
+#include "ogm2pgbm/statistics.h"
 
 namespace {
 
 using graph_localizer::Pose2;
+using ogm2pgbm::percentile;
+using ogm2pgbm::rms;
 
 Pose2 toPose2(const ogm2pgbm::Pose2D& p) { return Pose2(p.x, p.y, p.yaw); }
-
-double percentile(std::vector<double> v, double q) {
-  if (v.empty()) return NAN;
-  std::sort(v.begin(), v.end());
-  const double pos = q * (v.size() - 1);
-  const size_t i = static_cast<size_t>(pos);
-  return i + 1 < v.size() ? v[i] + (pos - i) * (v[i + 1] - v[i]) : v[i];
-}
-
-double rms(const std::vector<double>& v) {
-  double s = 0.0;
-  for (double x : v) s += x * x;
-  return v.empty() ? NAN : std::sqrt(s / v.size());
-}
 
 int usage(const char* why) {
   std::fprintf(stderr,
