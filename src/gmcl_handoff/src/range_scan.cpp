@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cmath>
 
+#include "ogm2pgbm/ray_caster.h"
+
 namespace gmcl_handoff {
 
 Beam classifyBeam(float range, double range_min, double range_max) {
@@ -22,13 +24,10 @@ RangeLimits effectiveLimits(const RangeScan& scan, double laser_min_range, doubl
 
 std::string validateScan(const RangeScan& scan, const RangeLimits& limits) {
   if (scan.ranges.empty()) return "the scan has no beams";
-  if (!std::isfinite(scan.angle_min) || !std::isfinite(scan.angle_increment))
-    return "the scan's angle_min or angle_increment is not finite";
-  if (scan.angle_increment == 0.0 && scan.ranges.size() > 1) return "the scan's angle_increment is 0";
+  const std::string layout = ogm2pgbm::beamLayoutProblem(scan.angle_min, scan.angle_increment, scan.ranges.size());
+  if (!layout.empty()) return layout;
   if (!std::isfinite(limits.max) || limits.max <= 0.0) return "the scan's range_max is not a positive number";
   if (limits.min >= limits.max) return "the scan's range_min is not below its range_max";
-  if (std::abs(scan.angle_increment) * (scan.ranges.size() - 1) > 2.0 * M_PI + 1e-3)
-    return "the scan covers more than 360 degrees";
   return "";
 }
 

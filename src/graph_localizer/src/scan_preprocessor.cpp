@@ -8,6 +8,8 @@
 #include <cmath>
 #include <sstream>
 
+#include "ogm2pgbm/ray_caster.h"
+
 namespace graph_localizer {
 
 std::vector<Eigen::Vector2d> ScanPreprocessor::process(const std::vector<float>& ranges, double angle_min,
@@ -16,12 +18,11 @@ std::vector<Eigen::Vector2d> ScanPreprocessor::process(const std::vector<float>&
   ScanStats s;
   s.beams = ranges.size();
   // A beam layout no laser has (a driver bug, a corrupted message) would put every point at a wrong angle.
-  const double span = std::abs(angle_increment) * (ranges.size() > 1 ? ranges.size() - 1 : 0);
-  if (!std::isfinite(angle_min) || !std::isfinite(angle_increment) || (ranges.size() > 1 && angle_increment == 0.0) ||
-      span > 2.0 * M_PI + 1e-3) {
+  const std::string layout = ogm2pgbm::beamLayoutProblem(angle_min, angle_increment, ranges.size());
+  if (!layout.empty()) {
     std::ostringstream why;
-    why << "impossible beam layout: angle_min " << angle_min << ", angle_increment " << angle_increment << " for "
-        << ranges.size() << " beams (" << span * 180.0 / M_PI << " deg)";
+    why << layout << " (angle_min " << angle_min << ", angle_increment " << angle_increment << ", " << ranges.size()
+        << " beams)";
     s.bad_geometry = why.str();
     if (stats) *stats = s;
     return {};

@@ -6,6 +6,15 @@
 
 namespace ogm2pgbm {
 
+std::string beamLayoutProblem(double angle_min, double angle_increment, size_t beams) {
+  if (!std::isfinite(angle_min) || !std::isfinite(angle_increment))
+    return "the scan's angle_min or angle_increment is not finite";
+  if (angle_increment == 0.0 && beams > 1) return "the scan's angle_increment is 0";
+  if (std::abs(angle_increment) * (beams > 1 ? beams - 1 : 0) > 2.0 * M_PI + 1e-3)
+    return "the scan covers more than 360 degrees";
+  return "";
+}
+
 LaserSpec LaserSpec::fromFieldOfView(int beams, double fov_rad, double range_min, double range_max) {
   LaserSpec s;
   s.num_beams = beams;

@@ -162,3 +162,16 @@ TEST(RayCaster, AxisParallelBeamsFromACellBoundaryTerminate) {
     EXPECT_NEAR(r.range, expect, 1e-6) << a;
   }
 }
+
+TEST(LaserSpec, BeamLayoutProblemNamesImpossibleLayouts) {
+  const LaserSpec ust = LaserSpec::fromFieldOfView(1081, 1.5 * M_PI, 0.06, 10.0);
+  EXPECT_EQ(beamLayoutProblem(ust.angle_min, ust.angle_increment, 1081), "");
+  const LaserSpec ring = LaserSpec::fromFieldOfView(720, 2.0 * M_PI, 0.06, 10.0);
+  EXPECT_EQ(beamLayoutProblem(ring.angle_min, ring.angle_increment, 720), "");  // a full turn is possible
+  EXPECT_EQ(beamLayoutProblem(0.0, 0.0, 1), "");                                // one beam needs no increment
+  EXPECT_NE(beamLayoutProblem(std::nan(""), ust.angle_increment, 1081).find("not finite"), std::string::npos);
+  EXPECT_NE(beamLayoutProblem(ust.angle_min, INFINITY, 1081).find("not finite"), std::string::npos);
+  EXPECT_NE(beamLayoutProblem(ust.angle_min, 0.0, 1081).find("angle_increment is 0"), std::string::npos);
+  EXPECT_NE(beamLayoutProblem(ust.angle_min, 3.0 * ust.angle_increment, 1081).find("more than 360"), std::string::npos);
+  EXPECT_NE(beamLayoutProblem(ust.angle_min, -3.0 * ust.angle_increment, 1081).find("more than 360"), std::string::npos);
+}

@@ -3,6 +3,7 @@
 #pragma once
 
 #include <cstdint>
+#include <string>
 #include <vector>
 
 #include "bim_map_server/occupancy_map.h"
@@ -39,6 +40,11 @@ struct LaserSpec {
   static LaserSpec fromFieldOfView(int beams, double fov_rad, double range_min, double range_max);
   double angle(int i) const { return angle_min + i * angle_increment; }
 };
+
+// Why `beams` beams from `angle_min` at `angle_increment` (a LaserScan's layout) are a layout no laser has
+// (non-finite angles, a zero increment, more than a full turn), or "" when they are possible. The localizers skip
+// such scans: every point would sit at a wrong angle.
+std::string beamLayoutProblem(double angle_min, double angle_increment, size_t beams);
 
 // Exact grid traversal (Amanatides & Woo) over a precomputed cell classification, skipping blocks of
 // 16 x 16 cells that are entirely free in one step (large open areas at 0.01 m cost a fraction of the cells
