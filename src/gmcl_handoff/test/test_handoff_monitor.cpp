@@ -33,6 +33,13 @@ HandoffMonitor spreadMonitor(const HandoffConfig& c) {
   return m;
 }
 
+// Converges, hands off, and goes dormant on the graph localizer's TRACKING; false if any step did not happen.
+bool handOffAndSleep(HandoffMonitor& m, double* t) {
+  converge(m, t);
+  return m.onEstimate(*t += 0.2, cov(0.01)) &&
+         m.onPeerStatus(*t, LocalizerState::kTracking, false) == Reaction::kGoDormant;
+}
+
 TEST(HandoffMonitor, HandsOffOnceAfterTheSpreadConverges) {
   HandoffMonitor m(config());
   m.onFilterReset();
@@ -124,9 +131,7 @@ TEST(HandoffMonitor, RetriesAfterATimeoutAndAcceptsALateConfirmation) {
 TEST(HandoffMonitor, WakesUpWhenTheGraphLocalizerIsLost) {
   HandoffMonitor m = spreadMonitor(config());
   double t = 0;
-  converge(m, &t);
-  ASSERT_TRUE(m.onEstimate(t += 0.2, cov(0.01)));
-  ASSERT_EQ(m.onPeerStatus(t, LocalizerState::kTracking, false), Reaction::kGoDormant);
+  ASSERT_TRUE(handOffAndSleep(m, &t));
   EXPECT_EQ(m.onPeerStatus(t, LocalizerState::kTracking, true), Reaction::kNone);
   // Lost but still publishing: GMCL localizes again, but does not publish yet.
   EXPECT_EQ(m.onPeerStatus(t += 1, LocalizerState::kLost, true), Reaction::kWakeUp);
@@ -144,9 +149,7 @@ TEST(HandoffMonitor, WakesUpWhenTheGraphLocalizerIsLost) {
 TEST(HandoffMonitor, SleepsAgainWhenTheGraphLocalizerRecoversByItself) {
   HandoffMonitor m = spreadMonitor(config());
   double t = 0;
-  converge(m, &t);
-  ASSERT_TRUE(m.onEstimate(t += 0.2, cov(0.01)));
-  ASSERT_EQ(m.onPeerStatus(t, LocalizerState::kTracking, false), Reaction::kGoDormant);
+  ASSERT_TRUE(handOffAndSleep(m, &t));
   ASSERT_EQ(m.onPeerStatus(t += 1, LocalizerState::kLost, false), Reaction::kWakeUp);
   EXPECT_TRUE(m.publishesTf());
   // The map was only hidden for a while: the graph localizer regains track before GMCL hands off again.

@@ -83,6 +83,23 @@ Tracked track(const SimRun& run, const LocalizerConfig& config, uint64_t noise_s
   return t;
 }
 
+// `scans` scans 0.1 s apart from *t on, standing at `pose` with the odometry at its origin; the last update.
+LocalizerUpdate standAt(GraphLocalizer& loc, const Pose2& pose, double* t, int scans = 40) {
+  LocalizerUpdate u;
+  for (int i = 0; i < scans; ++i, *t += 0.1) u = loc.addScan(*t, test::scanAt(world().caster, pose), Pose2());
+  return u;
+}
+
+// `count` discs of `radius` evenly on a circle of `distance` around `centre`: furniture the map does not have.
+std::vector<ogm2pgbm::Disc> ringOfDiscs(const Pose2& centre, double distance, int count, double radius) {
+  std::vector<ogm2pgbm::Disc> discs;
+  for (int k = 0; k < count; ++k) {
+    const double a = 2.0 * M_PI * k / count;
+    discs.push_back({centre.x + distance * std::cos(a), centre.y + distance * std::sin(a), radius});
+  }
+  return discs;
+}
+
 }  // namespace
 
 TEST(GraphLocalizer, TracksASimulatedRunWithinTwoCentimetres) {
@@ -133,7 +150,7 @@ TEST(GraphLocalizer, ReportsLostAfterAKidnappingAndRelocalizes) {
   const Pose2 start(3.0, 2.0, 0.4);
   loc.setPose(start, false);
   double t = 0.0;
-  for (int i = 0; i < 20; ++i, t += 0.1) loc.addScan(t, test::scanAt(world().caster, start), Pose2());
+  standAt(loc, start, &t, 20);
   ASSERT_EQ(loc.state(), LocalizerState::kTracking);
   // Carried to the other room: odometry says it did not move.
   const Pose2 elsewhere(11.0, 6.5, -1.0);
@@ -157,15 +174,10 @@ TEST(GraphLocalizer, StaysTrackingWhenFurnitureHidesTheWalls) {
   const Pose2 pose(3.0, 2.5, 0.3);
   loc.setPose(pose, false);
   double t = 0.0;
-  LocalizerUpdate u;
-  for (int i = 0; i < 40; ++i, t += 0.1) u = loc.addScan(t, test::scanAt(world().caster, pose), Pose2());
+  LocalizerUpdate u = standAt(loc, pose, &t);
   ASSERT_EQ(loc.state(), LocalizerState::kTracking);
   const double open_score = u.score;
-  std::vector<ogm2pgbm::Disc> furniture;
-  for (int k = 0; k < 16; ++k) {
-    const double a = 2.0 * M_PI * k / 16;
-    furniture.push_back({pose.x + 0.9 * std::cos(a), pose.y + 0.9 * std::sin(a), 0.17});
-  }
+  const std::vector<ogm2pgbm::Disc> furniture = ringOfDiscs(pose, 0.9, 16, 0.17);
   double worst_score = 1.0;
   for (int i = 0; i < 60; ++i, t += 0.1) {
     u = loc.addScan(t, test::scanAt(world().caster, pose, nullptr, 0.0, furniture), Pose2());
@@ -184,14 +196,10 @@ TEST(GraphLocalizer, ALowScoreWithoutContradictionIsLostAfterTheUnexplainedTimeo
   const Pose2 pose(3.0, 2.5, 0.3);
   loc.setPose(pose, false);
   double t = 0.0;
-  for (int i = 0; i < 40; ++i, t += 0.1) loc.addScan(t, test::scanAt(world().caster, pose), Pose2());
+  standAt(loc, pose, &t);
   ASSERT_EQ(loc.state(), LocalizerState::kTracking);
   // Boxed in: every beam ends on furniture.
-  std::vector<ogm2pgbm::Disc> furniture;
-  for (int k = 0; k < 40; ++k) {
-    const double a = 2.0 * M_PI * k / 40;
-    furniture.push_back({pose.x + 0.7 * std::cos(a), pose.y + 0.7 * std::sin(a), 0.1});
-  }
+  const std::vector<ogm2pgbm::Disc> furniture = ringOfDiscs(pose, 0.7, 40, 0.1);
   double lost_at = -1.0;
   for (int i = 0; i < 60 && lost_at < 0.0; ++i, t += 0.1) {
     loc.addScan(t, test::scanAt(world().caster, pose, nullptr, 0.0, furniture), Pose2());
@@ -211,7 +219,7 @@ TEST(GraphLocalizer, AnOdometryJumpPutsTheScanBehindWallsAndReadsAsLost) {
   const Pose2 pose(4.0, 3.0, 0.3);
   loc.setPose(pose, false);
   double t = 0.0;
-  for (int i = 0; i < 40; ++i, t += 0.1) loc.addScan(t, test::scanAt(world().caster, pose), Pose2());
+  standAt(loc, pose, &t);
   ASSERT_EQ(loc.state(), LocalizerState::kTracking);
   double max_violation = 0.0, lost_at = -1.0;
   for (int i = 0; i < 60 && lost_at < 0.0; ++i, t += 0.1) {
