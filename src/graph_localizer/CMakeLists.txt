@@ -40,6 +40,7 @@ add_library(graph_localizer_core
   src/ceres_scan_matcher.cpp
   src/fast_correlative_scan_matcher.cpp
   src/scan_preprocessor.cpp
+  src/scan_lines.cpp
   src/sliding_window.cpp
   src/local_submap.cpp
   src/graph_localizer.cpp

@@ -4,11 +4,21 @@ voxel_filter_size: 0.05
 max_points: 400
 min_range: 0.1
 max_range: 30.0
-truncation: 0.05
+truncation: 0.03
 occupied_space_weight: 1.0
 translation_weight: 0.1
 rotation_weight: 0.1
 point_sigma: 0.01              # m: assumed wall-distance noise of a scan point (a match's information)
+line_weight: 2.0               # heading from wall directions (straight scan pieces vs the map's walls); 0 = off
+line_max_wall_distance: 0.3    # m: a line is used only this close to a map wall ...
+line_min_coherence: 0.8        # ... where the map has one clear wall direction ...
+line_max_angle: 0.07           # rad ... that the line matches this well at the predicted pose
+line_direction_sigma_floor: 0.002  # rad added to each line's fitted direction std
+line_loss_scale: 4.0           # Cauchy scale of the line residuals, in stds
+line_max_gap: 0.15             # m between neighbouring points of a line
+line_max_deviation: 0.05       # m from the line fitted so far
+line_min_points: 6
+line_min_length: 0.3           # m
 window_size: 60
 odometry_translation_sigma_per_meter: 0.03
 odometry_rotation_sigma_per_radian: 0.1

@@ -54,10 +54,30 @@ class PriorCost {
   double wt_, wr_;
 };
 
+// Heading residual of one scan line against the direction of the wall it lies on (sign-free: modulo pi).
+class LineDirectionCost {
+ public:
+  LineDirectionCost(double line_direction, double wall_direction, double weight)
+      : line_(line_direction), wall_(wall_direction), weight_(weight) {}
+  template <typename T>
+  bool operator()(const T* const pose, T* residual) const {
+    const T d = pose[2] + line_ - wall_;
+    residual[0] = weight_ * 0.5 * ceres::atan2(ceres::sin(2.0 * d), ceres::cos(2.0 * d));
+    return true;
+  }
+
+ private:
+  double line_, wall_, weight_;
+};
+
 }  // namespace
 
+double CeresScanMatcher::informationToCost(double n) const {
+  return options_.point_sigma * options_.point_sigma / std::min(n, options_.max_independent_points);
+}
+
 ScanMatch CeresScanMatcher::match(const Pose2& prior, const Pose2& initial, const std::vector<Eigen::Vector2d>& points,
-                                  const std::vector<MatchTarget>& targets) const {
+                                  const std::vector<MatchTarget>& targets, const std::vector<ScanLine>* lines) const {
   ScanMatch out;
   out.pose = initial;
   if (points.empty() || targets.empty()) return out;
@@ -71,6 +91,26 @@ ScanMatch CeresScanMatcher::match(const Pose2& prior, const Pose2& initial, cons
         new SignedDistanceCost(*t.grid, points, options_.occupied_space_weight * t.weight / std::sqrt(n)),
         static_cast<int>(points.size()));
     problem.AddResidualBlock(cost, nullptr, pose);
+  }
+  // Ceres weighs the points' squared distances by weight^2 / n; in information units (min(1, cap / n) / sigma^2
+  // per point) that is a factor sigma^2 / cap, the same factor for the line residuals.
+  const double info_to_cost = std::sqrt(informationToCost(n)) * options_.occupied_space_weight * options_.line_weight;
+  double line_information = 0.0;
+  if (lines && options_.line_weight > 0.0) {
+    const MatchingGrid& grid = *targets.front().grid;
+    for (const ScanLine& l : *lines) {
+      const Eigen::Vector2d c = initial * l.centroid;
+      double wall = 0.0, coherence = 0.0;
+      if (!grid.wallDirectionAt(c, &wall, &coherence) || coherence < options_.line_min_coherence) continue;
+      if (grid.wallDistanceAt(c) > options_.line_max_wall_distance) continue;
+      if (std::abs(lineAngleDifference(initial.yaw + l.direction, wall)) > options_.line_max_angle) continue;
+      const double sigma = std::hypot(l.direction_sigma, options_.line_direction_sigma_floor);
+      problem.AddResidualBlock(new ceres::AutoDiffCostFunction<LineDirectionCost, 1, 3>(
+                                   new LineDirectionCost(l.direction, wall, info_to_cost / sigma)),
+                               new ceres::CauchyLoss(options_.line_loss_scale * info_to_cost), pose);
+      line_information += 1.0 / (sigma * sigma);
+      ++out.lines_used;
+    }
   }
   problem.AddResidualBlock(new ceres::AutoDiffCostFunction<PriorCost, 3, 3>(
                                new PriorCost(prior, options_.translation_weight, options_.rotation_weight)),
@@ -103,6 +143,7 @@ ScanMatch CeresScanMatcher::match(const Pose2& prior, const Pose2& initial, cons
   }
   const double scale = std::min(1.0, options_.max_independent_points / n);
   out.information = scale * jtj / (options_.point_sigma * options_.point_sigma);
+  out.information(2, 2) += options_.line_weight * options_.line_weight * line_information;
   return out;
 }
 

@@ -23,6 +23,16 @@ LocalizerConfig readLocalizerConfig(const bim_map_server::ParameterSource& p) {
   get(p, "rotation_weight", &c.ceres.rotation_weight);
   get(p, "max_num_iterations", &c.ceres.max_num_iterations);
   get(p, "point_sigma", &c.ceres.point_sigma);
+  get(p, "line_weight", &c.ceres.line_weight);
+  get(p, "line_max_wall_distance", &c.ceres.line_max_wall_distance);
+  get(p, "line_min_coherence", &c.ceres.line_min_coherence);
+  get(p, "line_max_angle", &c.ceres.line_max_angle);
+  get(p, "line_direction_sigma_floor", &c.ceres.line_direction_sigma_floor);
+  get(p, "line_loss_scale", &c.ceres.line_loss_scale);
+  get(p, "line_max_gap", &c.lines.max_gap);
+  get(p, "line_max_deviation", &c.lines.max_deviation);
+  get(p, "line_min_points", &c.lines.min_points);
+  get(p, "line_min_length", &c.lines.min_length);
   get(p, "branch_and_bound_depth", &c.search.branch_and_bound_depth);
   get(p, "linear_search_window", &c.search.linear_search_window);
   get(p, "angular_search_window", &c.search.angular_search_window);

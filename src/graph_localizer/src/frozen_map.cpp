@@ -49,7 +49,9 @@ FrozenMap::FrozenMap(const ogm2pgbm::PoseGraphMap& map, const MatchingGridOption
   render.free_threshold = options.occupied_probability;
   render.occupied_threshold = options.occupied_probability;
   rendered_ = ogm2pgbm::renderSubmaps(map, render);
-  merged_ = MatchingGrid::fromOccupancyMap(rendered_, options);
+  MatchingGridOptions merged_options = options;
+  merged_options.wall_directions = true;  // the scan lines are matched against the merged grid
+  merged_ = MatchingGrid::fromOccupancyMap(rendered_, merged_options);
 }
 
 std::vector<const FrozenSubmap*> FrozenMap::submapsNear(const Eigen::Vector2d& position, size_t max_count) const {

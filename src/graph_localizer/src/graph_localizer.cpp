@@ -112,7 +112,8 @@ bool GraphLocalizer::initialize(double stamp, const std::vector<Eigen::Vector2d>
                                 const Pose2& guess, const Acceptance& accept) {
   const std::vector<MatchTarget> targets = frozenTargets(guess);
   // Refine from the search's cell-accurate guess; a weak prior keeps it there if the scan is degenerate.
-  const ScanMatch m = ceres_.match(guess, guess, points, targets);
+  const std::vector<ScanLine> lines = extractScanLines(points, config_.lines);
+  const ScanMatch m = ceres_.match(guess, guess, points, targets, &lines);
   const double score = trackingScore(m.pose, points);
   if (score < config_.lost_score) return false;
   const double violation = violationFraction(m.pose, points);
@@ -223,7 +224,8 @@ LocalizerUpdate GraphLocalizer::addScan(double stamp, const std::vector<Eigen::V
   const auto near = map_->submapsNear(prediction.translation(), 1);
   if (config_.use_local_submap && local_submap_.grid())
     targets.push_back({local_submap_.grid(), config_.local_submap_weight});
-  const ScanMatch m = ceres_.match(prediction, prediction, points, targets);
+  const std::vector<ScanLine> lines = extractScanLines(points, config_.lines);
+  const ScanMatch m = ceres_.match(prediction, prediction, points, targets, &lines);
 
   WindowNode node;
   node.stamp = stamp;

@@ -55,6 +55,34 @@ MatchingGrid::MatchingGrid(int width, int height, double resolution, const Eigen
       wall_distance_[i] = static_cast<float>(dw);
       likelihood_[i] = static_cast<float>(std::exp(-dw * dw * inv2s2));
     }
+  // Wall directions: the distance field's gradient is a wall's normal next to it; the structure tensor,
+  // smoothed over a few cells, gives its orientation (sign-free) and how coherent it is.
+  if (options.wall_directions) {
+    cv::Mat1f d(height, width);
+    for (int y = 0; y < height; ++y)
+      for (int x = 0; x < width; ++x)
+        d(y, x) = free(y, x) ? to_boundary(y, x) : -to_free(y, x);
+    cv::Mat1f gx, gy;
+    cv::Sobel(d, gx, CV_32F, 1, 0, 3);
+    cv::Sobel(d, gy, CV_32F, 0, 1, 3);
+    cv::Mat1f jxx = gx.mul(gx), jyy = gy.mul(gy), jxy = gx.mul(gy);
+    const cv::Size k(0, 0);
+    cv::GaussianBlur(jxx, jxx, k, 1.5);
+    cv::GaussianBlur(jyy, jyy, k, 1.5);
+    cv::GaussianBlur(jxy, jxy, k, 1.5);
+    wall_direction_.resize(n_cells);
+    wall_coherence_.resize(n_cells);
+    for (int y = 0; y < height; ++y)
+      for (int x = 0; x < width; ++x) {
+        const size_t i = static_cast<size_t>(y) * width + x;
+        const double a = jxx(y, x), b = jyy(y, x), c = jxy(y, x);
+        const double normal = 0.5 * std::atan2(2.0 * c, a - b);
+        double tangent = normal + M_PI / 2;
+        if (tangent > M_PI / 2) tangent -= M_PI;
+        wall_direction_[i] = static_cast<float>(tangent);
+        wall_coherence_[i] = static_cast<float>(a + b > 1e-9 ? std::sqrt((a - b) * (a - b) + 4.0 * c * c) / (a + b) : 0.0);
+      }
+  }
   grid2d_.reset(new ceres::Grid2D<double, 1>(distance_.data(), 0, height, 0, width));
   interpolator_.reset(new ceres::BiCubicInterpolator<ceres::Grid2D<double, 1>>(*grid2d_));
 
@@ -119,6 +147,20 @@ double MatchingGrid::depthBeyondFreeAt(const Eigen::Vector2d& world) const {
   const int y = static_cast<int>(std::floor(g.y() / resolution_));
   if (x < 0 || y < 0 || x >= width_ || y >= height_) return std::numeric_limits<double>::infinity();
   return beyond_depth_[static_cast<size_t>(y) * width_ + x];
+}
+
+bool MatchingGrid::wallDirectionAt(const Eigen::Vector2d& world, double* direction, double* coherence) const {
+  const Eigen::Vector2d g = world_to_grid_ * world - origin_;
+  const int x = static_cast<int>(std::floor(g.x() / resolution_));
+  const int y = static_cast<int>(std::floor(g.y() / resolution_));
+  if (x < 0 || y < 0 || x >= width_ || y >= height_ || wall_direction_.empty()) return false;
+  const size_t i = static_cast<size_t>(y) * width_ + x;
+  double a = wall_direction_[i] + grid_to_world_.yaw;
+  a = std::remainder(a, M_PI);
+  if (a <= -M_PI / 2) a += M_PI;
+  *direction = a;
+  *coherence = wall_coherence_[i];
+  return true;
 }
 
 double MatchingGrid::likelihoodAt(const Eigen::Vector2d& world) const {

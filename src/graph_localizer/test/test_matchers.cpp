@@ -3,6 +3,7 @@
 #include "graph_localizer/ceres_scan_matcher.h"
 #include "graph_localizer/fast_correlative_scan_matcher.h"
 #include "graph_localizer/graph_localizer.h"
+#include "graph_localizer/scan_lines.h"
 #include "graph_localizer/sliding_window.h"
 #include "test_world.h"
 
@@ -54,18 +55,93 @@ TEST(MatchingGrid, DepthBeyondTheFreeSpaceGrowsIntoAndPastTheWalls) {
   EXPECT_GT(g.depthBeyondFreeAt(Eigen::Vector2d(-5.0, 2.0)), 1.0);
 }
 
+TEST(ScanLines, FindTheWallsOfARoomWithTheirDirections) {
+  // Every wall of the test building runs along x or y: at heading 0.4 each line's direction in the map frame
+  // must be 0 or 90 degrees, within the std its fit claims (plus the 2 cm range noise's share).
+  std::mt19937 rng(3);
+  const Pose2 pose(3.0, 2.0, 0.4);
+  const auto lines = extractScanLines(test::scanAt(world().caster, pose, &rng, 0.02));
+  int long_lines = 0;
+  for (const ScanLine& l : lines) {
+    const double world_direction = pose.yaw + l.direction;
+    const double off = std::min(std::abs(lineAngleDifference(world_direction, 0.0)),
+                                std::abs(lineAngleDifference(world_direction, M_PI / 2)));
+    EXPECT_LT(off, 4.0 * l.direction_sigma + 0.005) << "line at " << l.centroid.transpose() << ", " << l.points << " points";
+    EXPECT_GT(l.direction_sigma, 0.0);
+    EXPECT_GE(l.length, LineExtractionOptions().min_length);
+    long_lines += l.length > 1.0;
+  }
+  EXPECT_GE(long_lines, 3);
+  EXPECT_NEAR(lineAngleDifference(M_PI - 0.01, 0.0), -0.01, 1e-12);  // lines have no sign
+  EXPECT_NEAR(lineAngleDifference(0.01, M_PI / 2), 0.01 - M_PI / 2, 1e-12);
+  EXPECT_TRUE(extractScanLines({}).empty());
+}
+
+TEST(MatchingGrid, WallDirectionFollowsTheWalls) {
+  const MatchingGrid& g = world().frozen->merged();
+  double direction = 0.0, coherence = 0.0;
+  ASSERT_TRUE(g.wallDirectionAt(Eigen::Vector2d(0.3, 2.0), &direction, &coherence));  // before the west wall
+  EXPECT_NEAR(std::abs(direction), M_PI / 2, 0.01);
+  EXPECT_GT(coherence, 0.95);
+  ASSERT_TRUE(g.wallDirectionAt(Eigen::Vector2d(3.0, 0.3), &direction, &coherence));  // before the south wall
+  EXPECT_NEAR(direction, 0.0, 0.01);
+  EXPECT_GT(coherence, 0.95);
+  double corner = 1.0;
+  ASSERT_TRUE(g.wallDirectionAt(Eigen::Vector2d(0.25, 0.25), &direction, &corner));  // in the corner: no one direction
+  EXPECT_LT(corner, 0.8);
+  EXPECT_FALSE(g.wallDirectionAt(Eigen::Vector2d(-50.0, 2.0), &direction, &coherence));
+}
+
+TEST(CeresScanMatcher, WallDirectionsAddHeadingInformationOnlyWhereTheyAgree) {
+  const Pose2 truth(3.0, 2.0, 0.4);
+  const auto points = test::scanAt(world().caster, truth);
+  const auto lines = extractScanLines(points);
+  const CeresScanMatcher matcher;
+  // The localizer matches lines against the frozen map's merged grid (the only one with wall directions).
+  const std::vector<MatchTarget> merged{{&world().frozen->merged(), 1.0}};
+  const ScanMatch without = matcher.match(truth, truth, points, merged);
+  const ScanMatch with = matcher.match(truth, truth, points, merged, &lines);
+  EXPECT_GE(with.lines_used, 3);
+  EXPECT_GT(with.information(2, 2), without.information(2, 2));
+  EXPECT_NEAR(with.pose.yaw, truth.yaw, 0.002);
+  // 6 degrees off, no line runs along the wall it lies on (line_max_angle 4 degrees): none is used, the
+  // points alone pull the heading back.
+  const Pose2 off(truth.x, truth.y, truth.yaw + 0.105);
+  const ScanMatch far = matcher.match(off, off, points, merged, &lines);
+  EXPECT_EQ(far.lines_used, 0);
+  // Switched off: no line residuals.
+  CeresScanMatcherOptions o;
+  o.line_weight = 0.0;
+  EXPECT_EQ(CeresScanMatcher(o).match(truth, truth, points, merged, &lines).lines_used, 0);
+  // A submap grid has no wall directions: no line is used against it.
+  EXPECT_EQ(matcher.match(truth, truth, points, targetsAt(truth), &lines).lines_used, 0);
+}
+
 TEST(CeresScanMatcher, RecoversAKnownOffsetAgainstASubmap) {
   const Pose2 truth(3.0, 2.0, 0.4);
   const auto points = test::scanAt(world().caster, truth);
   ASSERT_GT(points.size(), 100u);
   const CeresScanMatcher matcher;
-  for (const Pose2& offset : {Pose2(0.05, -0.04, 0.03), Pose2(-0.08, 0.06, -0.05), Pose2(0.0, 0.1, 0.0)}) {
+  auto recovers = [&](const std::shared_ptr<FrozenMap>& frozen, const Pose2& offset) {
     const Pose2 start = truth * offset;
-    const ScanMatch m = matcher.match(start, start, points, targetsAt(start));
+    std::vector<MatchTarget> targets;
+    for (const FrozenSubmap* s : frozen->submapsNear(start.translation(), 2)) targets.push_back({s->grid.get(), 1.0});
+    const ScanMatch m = matcher.match(start, start, points, targets);
     EXPECT_NEAR(m.pose.x, truth.x, 0.01) << "offset " << offset.x << " " << offset.y << " " << offset.yaw;
     EXPECT_NEAR(m.pose.y, truth.y, 0.01);
     EXPECT_NEAR(m.pose.yaw, truth.yaw, 0.005);
-  }
+  };
+  // Within the default truncation's basin (0.03 m: a tracked scan starts from the odometry prediction, a few
+  // millimetres off between nodes) ...
+  for (const Pose2& offset : {Pose2(0.02, -0.015, 0.01), Pose2(-0.02, 0.02, -0.01), Pose2(0.0, 0.025, 0.0)})
+    recovers(world().frozen, offset);
+  // ... and 5-10 cm / 3 degrees off on a field truncated wider (the basin grows with it; furniture and shifted
+  // walls then pull on the pose too: README).
+  MatchingGridOptions wide;
+  wide.truncation = 0.1;
+  const auto frozen_wide = test::frozenMap(world().map, wide);
+  for (const Pose2& offset : {Pose2(0.05, -0.04, 0.03), Pose2(-0.08, 0.06, -0.05), Pose2(0.0, 0.1, 0.0)})
+    recovers(frozen_wide, offset);
 }
 
 TEST(FastCorrelativeScanMatcher, FindsTheTruePoseInTheWholeMap) {

@@ -8,6 +8,7 @@
 
 #include "graph_localizer/matching_grid.h"
 #include "graph_localizer/pose2.h"
+#include "graph_localizer/scan_lines.h"
 
 namespace graph_localizer {
 
@@ -21,6 +22,16 @@ struct CeresScanMatcherOptions {
   // Scan points are not independent (a wall is one observation, not hundreds): the information of a match is
   // that of this many independent points, at most.
   double max_independent_points = 30.0;
+  // Heading from wall directions: each straight piece of the scan (scan_lines.h) near a wall of the first
+  // target whose direction it matches within line_max_angle adds a heading residual, in units of the fit's
+  // std (with line_direction_sigma_floor for the map's rasterized walls), times line_weight relative to the
+  // scan points' information. 0 switches it off.
+  double line_weight = 2.0;
+  double line_max_wall_distance = 0.3;    // m from the line's centroid to the nearest wall
+  double line_min_coherence = 0.8;        // the map has one clear wall direction there
+  double line_max_angle = 0.07;           // rad (4 deg) between the line and the wall at the initial pose
+  double line_direction_sigma_floor = 0.002;  // rad
+  double line_loss_scale = 4.0;           // Cauchy, in stds
 };
 
 // One grid to match against and its weight (frozen submaps 1, the local submap less).
@@ -35,16 +46,20 @@ struct ScanMatch {
   double final_cost = 0.0;
   int iterations = 0;
   bool converged = false;
+  int lines_used = 0;  // scan lines that added a heading residual
 };
 
 class CeresScanMatcher {
  public:
   explicit CeresScanMatcher(const CeresScanMatcherOptions& options = {}) : options_(options) {}
   // `points`: scan end points in the robot frame. Starts at `initial`, pulled towards `prior`.
+  // `lines` (optional): the scan's straight pieces, associated with the first target's walls at `initial`.
   ScanMatch match(const Pose2& prior, const Pose2& initial, const std::vector<Eigen::Vector2d>& points,
-                  const std::vector<MatchTarget>& targets) const;
+                  const std::vector<MatchTarget>& targets, const std::vector<ScanLine>* lines = nullptr) const;
 
  private:
+  // Factor from information units to Ceres cost for a scan of n points (sigma^2 / min(n, cap)).
+  double informationToCost(double n) const;
   CeresScanMatcherOptions options_;
 };
 

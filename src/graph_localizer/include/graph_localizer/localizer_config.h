@@ -6,6 +6,7 @@
 #include "graph_localizer/fast_correlative_scan_matcher.h"
 #include "graph_localizer/local_submap.h"
 #include "graph_localizer/matching_grid.h"
+#include "graph_localizer/scan_lines.h"
 #include "graph_localizer/scan_preprocessor.h"
 #include "graph_localizer/sliding_window.h"
 
@@ -15,7 +16,8 @@ struct LocalizerConfig {
   ScanPreprocessorOptions scan;                  // min_range, max_range, voxel_filter_size, max_points
   int search_max_points = 200;                   // points used by branch and bound (thinned from the scan)
   MatchingGridOptions grid;                      // truncation, likelihood_sigma
-  CeresScanMatcherOptions ceres;                 // occupied_space_weight, translation_weight, rotation_weight
+  CeresScanMatcherOptions ceres;                 // occupied_space_weight, translation_weight, rotation_weight, line_*
+  LineExtractionOptions lines;                   // line_max_gap, line_max_deviation, line_min_points, line_min_length
   FastCorrelativeScanMatcherOptions search;      // linear/angular_search_window, min_score, branch_and_bound_depth
   SlidingWindowOptions window;                   // window_size, odometry sigmas, match_loss_scale
   LocalSubmapOptions local_submap;               // num_range_data, rebuild_every

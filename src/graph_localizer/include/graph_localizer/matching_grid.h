@@ -17,9 +17,12 @@ namespace graph_localizer {
 struct MatchingGridOptions {
   // Signed distances saturate smoothly (d' = t·tanh(d/t)) at this truncation [m]: scan points farther from
   // any wall (furniture, people, clutter not in the BIM) stop pulling on the pose.
-  double truncation = 0.05;  // bench S2/S3: 0.15 let furniture and shifted walls pull the pose (0.08: 6.1 cm, 0.05: 4.9 cm in S2-2)
+  double truncation = 0.03;  // bench S2/S3: 0.15 let furniture and shifted walls pull the pose (0.08: 6.1 cm, 0.05: 4.9 cm in S2-2; 0.03 with wall directions, see README)
   // Width [m] of the hit likelihood exp(-d²/2σ²) used to score a pose (and by branch and bound).
   double likelihood_sigma = 0.05;
+  // Wall directions (wallDirectionAt) are computed only where the lines are matched: the frozen map's merged
+  // grid (two floats per cell; the local submap, rebuilt every few scans, does without).
+  bool wall_directions = false;
   // Cells with occupancy probability above this are walls.
   double occupied_probability = 0.5;
 };
@@ -59,6 +62,11 @@ class MatchingGrid {
   // nearest free cell's boundary; infinite outside the grid (a pose-graph map's grid ends at the first row of
   // its outer walls). Not truncated: what "behind a wall" tests use (the signed distance saturates a cell deep).
   double depthBeyondFreeAt(const Eigen::Vector2d& world) const;
+  // Direction [rad, map frame, in (-pi/2, pi/2]] of the wall surface nearest to a map-frame point and how
+  // clearly there is one direction there (coherence 0..1: 1 along a straight wall, lower at corners and wall
+  // ends); false outside the grid or when the grid was built without (MatchingGridOptions::wall_directions).
+  // From the structure tensor of the distance field's gradient.
+  bool wallDirectionAt(const Eigen::Vector2d& world, double* direction, double* coherence) const;
   // Hit likelihood in [0, 1] at a map-frame point (nearest cell); 0 outside the grid.
   double likelihoodAt(const Eigen::Vector2d& world) const;
 
@@ -85,6 +93,8 @@ class MatchingGrid {
   std::vector<float> wall_distance_;  // distance to the nearest wall cell [m]
   std::vector<float> beyond_depth_;   // distance of a not-free cell to the free space [m], 0 in free cells
   std::vector<float> likelihood_;
+  std::vector<float> wall_direction_;   // grid frame [rad]
+  std::vector<float> wall_coherence_;
   std::unique_ptr<ceres::Grid2D<double, 1>> grid2d_;
   std::unique_ptr<ceres::BiCubicInterpolator<ceres::Grid2D<double, 1>>> interpolator_;
   Eigen::Vector2d world_min_, world_max_;
