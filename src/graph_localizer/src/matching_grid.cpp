@@ -77,9 +77,7 @@ MatchingGrid::MatchingGrid(int width, int height, double resolution, const Eigen
         const size_t i = static_cast<size_t>(y) * width + x;
         const double a = jxx(y, x), b = jyy(y, x), c = jxy(y, x);
         const double normal = 0.5 * std::atan2(2.0 * c, a - b);
-        double tangent = normal + M_PI / 2;
-        if (tangent > M_PI / 2) tangent -= M_PI;
-        wall_direction_[i] = static_cast<float>(tangent);
+        wall_direction_[i] = static_cast<float>(normalizeLineAngle(normal + M_PI / 2));
         wall_coherence_[i] = static_cast<float>(a + b > 1e-9 ? std::sqrt((a - b) * (a - b) + 4.0 * c * c) / (a + b) : 0.0);
       }
   }
@@ -155,10 +153,7 @@ bool MatchingGrid::wallDirectionAt(const Eigen::Vector2d& world, double* directi
   const int y = static_cast<int>(std::floor(g.y() / resolution_));
   if (x < 0 || y < 0 || x >= width_ || y >= height_ || wall_direction_.empty()) return false;
   const size_t i = static_cast<size_t>(y) * width_ + x;
-  double a = wall_direction_[i] + grid_to_world_.yaw;
-  a = std::remainder(a, M_PI);
-  if (a <= -M_PI / 2) a += M_PI;
-  *direction = a;
+  *direction = normalizeLineAngle(wall_direction_[i] + grid_to_world_.yaw);
   *coherence = wall_coherence_[i];
   return true;
 }

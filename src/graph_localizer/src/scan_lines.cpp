@@ -6,12 +6,7 @@
 
 namespace graph_localizer {
 
-double lineAngleDifference(double a, double b) {
-  double d = std::fmod(a - b, M_PI);
-  if (d <= -M_PI / 2) d += M_PI;
-  if (d > M_PI / 2) d -= M_PI;
-  return d;
-}
+double lineAngleDifference(double a, double b) { return normalizeLineAngle(a - b); }
 
 namespace {
 
@@ -59,7 +54,7 @@ std::vector<ScanLine> extractScanLines(const std::vector<Eigen::Vector2d>& point
     const double sigma2 = std::max(o.point_sigma_floor * o.point_sigma_floor, lambda_min / std::max(1, fit.n - 2));
     ScanLine l;
     l.centroid = fit.centroid();
-    l.direction = lineAngleDifference(std::atan2(dir.y(), dir.x()), 0.0);
+    l.direction = normalizeLineAngle(std::atan2(dir.y(), dir.x()));
     l.direction_sigma = std::sqrt(sigma2 / std::max(lambda_max, 1e-12));
     l.length = length;
     l.points = fit.n;

@@ -7,6 +7,13 @@
 namespace graph_localizer {
 
 inline double normalizeAngle(double a) { return std::atan2(std::sin(a), std::cos(a)); }
+// A line's direction has no sign: the angle modulo pi, in (-pi/2, pi/2].
+inline double normalizeLineAngle(double a) {
+  double d = std::fmod(a, M_PI);
+  if (d <= -M_PI / 2) d += M_PI;
+  if (d > M_PI / 2) d -= M_PI;
+  return d;
+}
 
 struct Pose2 {
   double x = 0.0, y = 0.0, yaw = 0.0;

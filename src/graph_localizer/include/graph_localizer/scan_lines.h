@@ -7,6 +7,8 @@
 #include <Eigen/Core>
 #include <vector>
 
+#include "graph_localizer/pose2.h"
+
 namespace graph_localizer {
 
 struct LineExtractionOptions {
