@@ -36,8 +36,10 @@ struct LineFit {
 }  // namespace
 
 std::vector<ScanLine> extractScanLines(const std::vector<Eigen::Vector2d>& points, const LineExtractionOptions& o) {
-  std::vector<std::pair<double, size_t>> bearing(points.size());
-  for (size_t i = 0; i < points.size(); ++i) bearing[i] = {std::atan2(points[i].y(), points[i].x()), i};
+  std::vector<std::pair<double, size_t>> bearing;
+  bearing.reserve(points.size());
+  for (size_t i = 0; i < points.size(); ++i)
+    if (points[i].allFinite()) bearing.emplace_back(std::atan2(points[i].y(), points[i].x()), i);
   std::sort(bearing.begin(), bearing.end());
   std::vector<Eigen::Vector2d> sorted;
   sorted.reserve(points.size());
@@ -78,7 +80,7 @@ std::vector<ScanLine> extractScanLines(const std::vector<Eigen::Vector2d>& point
     fit.add(sorted[i]);
     last = i;
   }
-  if (fit.n > 0) emit(begin, sorted.size(), fit);
+  if (fit.n > 0) emit(begin, last + 1, fit);
   return lines;
 }
 

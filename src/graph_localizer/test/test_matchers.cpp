@@ -75,6 +75,14 @@ TEST(ScanLines, FindTheWallsOfARoomWithTheirDirections) {
   EXPECT_NEAR(lineAngleDifference(M_PI - 0.01, 0.0), -0.01, 1e-12);  // lines have no sign
   EXPECT_NEAR(lineAngleDifference(0.01, M_PI / 2), 0.01 - M_PI / 2, 1e-12);
   EXPECT_TRUE(extractScanLines({}).empty());
+  // Points that are not finite are left out (a NaN would break the bearing order).
+  std::vector<Eigen::Vector2d> wall;
+  for (int k = 0; k < 20; ++k) wall.emplace_back(2.0, -0.5 + 0.05 * k);
+  wall.insert(wall.begin() + 7, Eigen::Vector2d(std::nan(""), 1.0));
+  const auto one = extractScanLines(wall);
+  ASSERT_EQ(one.size(), 1u);
+  EXPECT_EQ(one.front().points, 20);
+  EXPECT_NEAR(std::abs(one.front().direction), M_PI / 2, 1e-9);
 }
 
 TEST(MatchingGrid, WallDirectionFollowsTheWalls) {
