@@ -103,7 +103,7 @@ ScanMatch CeresScanMatcher::match(const Pose2& prior, const Pose2& initial, cons
       double wall = 0.0, coherence = 0.0;
       if (!grid.wallDirectionAt(c, &wall, &coherence) || coherence < options_.line_min_coherence) continue;
       if (grid.wallDistanceAt(c) > options_.line_max_wall_distance) continue;
-      if (std::abs(lineAngleDifference(initial.yaw + l.direction, wall)) > options_.line_max_angle) continue;
+      if (std::abs(normalizeLineAngle(initial.yaw + l.direction - wall)) > options_.line_max_angle) continue;
       const double sigma = std::hypot(l.direction_sigma, options_.line_direction_sigma_floor);
       problem.AddResidualBlock(new ceres::AutoDiffCostFunction<LineDirectionCost, 1, 3>(
                                    new LineDirectionCost(l.direction, wall, info_to_cost / sigma)),

@@ -6,8 +6,6 @@
 
 namespace graph_localizer {
 
-double lineAngleDifference(double a, double b) { return normalizeLineAngle(a - b); }
-
 namespace {
 
 // Running least-squares line through a growing set of points.

@@ -64,16 +64,16 @@ TEST(ScanLines, FindTheWallsOfARoomWithTheirDirections) {
   int long_lines = 0;
   for (const ScanLine& l : lines) {
     const double world_direction = pose.yaw + l.direction;
-    const double off = std::min(std::abs(lineAngleDifference(world_direction, 0.0)),
-                                std::abs(lineAngleDifference(world_direction, M_PI / 2)));
+    const double off = std::min(std::abs(normalizeLineAngle(world_direction)),
+                                std::abs(normalizeLineAngle(world_direction - M_PI / 2)));
     EXPECT_LT(off, 4.0 * l.direction_sigma + 0.005) << "line at " << l.centroid.transpose() << ", " << l.points << " points";
     EXPECT_GT(l.direction_sigma, 0.0);
     EXPECT_GE(l.length, LineExtractionOptions().min_length);
     long_lines += l.length > 1.0;
   }
   EXPECT_GE(long_lines, 3);
-  EXPECT_NEAR(lineAngleDifference(M_PI - 0.01, 0.0), -0.01, 1e-12);  // lines have no sign
-  EXPECT_NEAR(lineAngleDifference(0.01, M_PI / 2), 0.01 - M_PI / 2, 1e-12);
+  EXPECT_NEAR(normalizeLineAngle(M_PI - 0.01), -0.01, 1e-12);  // lines have no sign
+  EXPECT_NEAR(normalizeLineAngle(0.01 - M_PI / 2), 0.01 - M_PI / 2, 1e-12);
   EXPECT_TRUE(extractScanLines({}).empty());
   // Points that are not finite are left out (a NaN would break the bearing order).
   std::vector<Eigen::Vector2d> wall;

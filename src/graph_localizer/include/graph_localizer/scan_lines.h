@@ -31,7 +31,4 @@ struct ScanLine {
 std::vector<ScanLine> extractScanLines(const std::vector<Eigen::Vector2d>& points,
                                        const LineExtractionOptions& options = {});
 
-// Angle difference modulo pi (lines have no sign), in (-pi/2, pi/2].
-double lineAngleDifference(double a, double b);
-
 }  // namespace graph_localizer
