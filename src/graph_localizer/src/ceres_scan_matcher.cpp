@@ -100,8 +100,11 @@ ScanMatch CeresScanMatcher::match(const Pose2& prior, const Pose2& initial, cons
     const MatchingGrid& grid = *targets.front().grid;
     for (const ScanLine& l : *lines) {
       const Eigen::Vector2d c = initial * l.centroid;
+      // The map's direction where it is clearest along the line's middle 80 %.
+      const Eigen::Vector2d half = Eigen::Rotation2Dd(initial.yaw + l.direction) * Eigen::Vector2d(0.4 * l.length, 0.0);
       double wall = 0.0, coherence = 0.0;
-      if (!grid.wallDirectionAt(c, &wall, &coherence) || coherence < options_.line_min_coherence) continue;
+      if (!grid.wallDirectionAlong(c - half, c + half, &wall, &coherence)) continue;
+      if (coherence < options_.line_min_coherence) continue;
       if (grid.wallDistanceAt(c) > options_.line_max_wall_distance) continue;
       if (std::abs(normalizeLineAngle(initial.yaw + l.direction - wall)) > options_.line_max_angle) continue;
       const double sigma = std::hypot(l.direction_sigma, options_.line_direction_sigma_floor);

@@ -158,6 +158,19 @@ bool MatchingGrid::wallDirectionAt(const Eigen::Vector2d& world, double* directi
   return true;
 }
 
+bool MatchingGrid::wallDirectionAlong(const Eigen::Vector2d& from, const Eigen::Vector2d& to, double* direction,
+                                      double* coherence) const {
+  constexpr int kSamples = 5;
+  bool found = false;
+  for (int k = 0; k < kSamples; ++k) {
+    double d = 0.0, c = 0.0;
+    if (!wallDirectionAt(from + (to - from) * (static_cast<double>(k) / (kSamples - 1)), &d, &c)) continue;
+    if (!found || c > *coherence) *direction = d, *coherence = c;
+    found = true;
+  }
+  return found;
+}
+
 double MatchingGrid::likelihoodAt(const Eigen::Vector2d& world) const {
   const Eigen::Vector2d g = world_to_grid_ * world - origin_;
   const int x = static_cast<int>(std::floor(g.x() / resolution_));

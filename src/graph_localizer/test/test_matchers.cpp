@@ -100,6 +100,21 @@ TEST(MatchingGrid, WallDirectionFollowsTheWalls) {
   EXPECT_FALSE(g.wallDirectionAt(Eigen::Vector2d(-50.0, 2.0), &direction, &coherence));
 }
 
+TEST(MatchingGrid, WallDirectionAlongASegmentIsTheClearestOne) {
+  // The west wall (x = 0.2) meets the left room's wall (y 5.5-5.7) in a T-junction: just below it the point
+  // direction is skewed by the junction's corner; along a 1 m piece of the west wall centred there, the
+  // clearest sample gives the wall's own direction.
+  const MatchingGrid& g = world().frozen->merged();
+  double at = 0.0, at_coherence = 0.0, along = 0.0, coherence = 0.0;
+  ASSERT_TRUE(g.wallDirectionAt(Eigen::Vector2d(0.2, 5.33), &at, &at_coherence));
+  EXPECT_GT(std::abs(normalizeLineAngle(at - M_PI / 2)), 0.03);
+  ASSERT_TRUE(g.wallDirectionAlong(Eigen::Vector2d(0.2, 4.83), Eigen::Vector2d(0.2, 5.83), &along, &coherence));
+  EXPECT_NEAR(normalizeLineAngle(along - M_PI / 2), 0.0, 0.002);
+  EXPECT_GT(coherence, 0.99);
+  EXPECT_GT(coherence, at_coherence);
+  EXPECT_FALSE(g.wallDirectionAlong(Eigen::Vector2d(-50.0, 2.0), Eigen::Vector2d(-49.0, 2.0), &along, &coherence));
+}
+
 TEST(CeresScanMatcher, WallDirectionsAddHeadingInformationOnlyWhereTheyAgree) {
   const Pose2 truth(3.0, 2.0, 0.4);
   const auto points = test::scanAt(world().caster, truth);

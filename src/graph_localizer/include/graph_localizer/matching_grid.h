@@ -67,6 +67,11 @@ class MatchingGrid {
   // ends); false outside the grid or when the grid was built without (MatchingGridOptions::wall_directions).
   // From the structure tensor of the distance field's gradient.
   bool wallDirectionAt(const Eigen::Vector2d& world, double* direction, double* coherence) const;
+  // The same where the map is clearest along a map-frame segment (the most coherent of 5 samples from `from` to
+  // `to`): a scan line that runs past a junction the world lacks (a removed partition) reads a skewed direction
+  // in the junction's corners only. False when no sample lies on the grid.
+  bool wallDirectionAlong(const Eigen::Vector2d& from, const Eigen::Vector2d& to, double* direction,
+                          double* coherence) const;
   // Hit likelihood in [0, 1] at a map-frame point (nearest cell); 0 outside the grid.
   double likelihoodAt(const Eigen::Vector2d& world) const;
 
