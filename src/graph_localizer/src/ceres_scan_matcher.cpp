@@ -77,7 +77,8 @@ double CeresScanMatcher::informationToCost(double n) const {
 }
 
 ScanMatch CeresScanMatcher::match(const Pose2& prior, const Pose2& initial, const std::vector<Eigen::Vector2d>& points,
-                                  const std::vector<MatchTarget>& targets, const std::vector<ScanLine>* lines) const {
+                                  const std::vector<MatchTarget>& targets, const std::vector<ScanLine>* lines,
+                                  const MatchingGrid* directions) const {
   ScanMatch out;
   out.pose = initial;
   if (points.empty() || targets.empty()) return out;
@@ -97,7 +98,7 @@ ScanMatch CeresScanMatcher::match(const Pose2& prior, const Pose2& initial, cons
   const double info_to_cost = std::sqrt(informationToCost(n)) * options_.occupied_space_weight * options_.line_weight;
   double line_information = 0.0;
   if (lines && options_.line_weight > 0.0) {
-    const MatchingGrid& grid = *targets.front().grid;
+    const MatchingGrid& grid = directions ? *directions : *targets.front().grid;
     for (const ScanLine& l : *lines) {
       const Eigen::Vector2d c = initial * l.centroid;
       // The map's direction where it is clearest along the line's middle 80 %.

@@ -72,6 +72,13 @@ std::vector<MatchTarget> GraphLocalizer::frozenTargets(const Pose2& pose) const 
   return targets;
 }
 
+ScanMatch GraphLocalizer::matchScan(const Pose2& start, const std::vector<Eigen::Vector2d>& points,
+                                    const std::vector<MatchTarget>& targets) const {
+  std::vector<ScanLine> lines;
+  if (config_.ceres.line_weight > 0.0) lines = extractScanLines(points, config_.lines);
+  return ceres_.match(start, start, points, targets, &lines, &map_->merged());
+}
+
 double GraphLocalizer::trackingScore(const Pose2& pose, const std::vector<Eigen::Vector2d>& points) const {
   if (points.empty()) return 0.0;
   size_t inliers = 0;
@@ -112,8 +119,7 @@ bool GraphLocalizer::initialize(double stamp, const std::vector<Eigen::Vector2d>
                                 const Pose2& guess, const Acceptance& accept) {
   const std::vector<MatchTarget> targets = frozenTargets(guess);
   // Refine from the search's cell-accurate guess; a weak prior keeps it there if the scan is degenerate.
-  const std::vector<ScanLine> lines = extractScanLines(points, config_.lines);
-  const ScanMatch m = ceres_.match(guess, guess, points, targets, &lines);
+  const ScanMatch m = matchScan(guess, points, targets);
   const double score = trackingScore(m.pose, points);
   if (score < config_.lost_score) return false;
   const double violation = violationFraction(m.pose, points);
@@ -224,8 +230,7 @@ LocalizerUpdate GraphLocalizer::addScan(double stamp, const std::vector<Eigen::V
   const auto near = map_->submapsNear(prediction.translation(), 1);
   if (config_.use_local_submap && local_submap_.grid())
     targets.push_back({local_submap_.grid(), config_.local_submap_weight});
-  const std::vector<ScanLine> lines = extractScanLines(points, config_.lines);
-  const ScanMatch m = ceres_.match(prediction, prediction, points, targets, &lines);
+  const ScanMatch m = matchScan(prediction, points, targets);
 
   WindowNode node;
   node.stamp = stamp;

@@ -136,8 +136,11 @@ TEST(CeresScanMatcher, WallDirectionsAddHeadingInformationOnlyWhereTheyAgree) {
   CeresScanMatcherOptions o;
   o.line_weight = 0.0;
   EXPECT_EQ(CeresScanMatcher(o).match(truth, truth, points, merged, &lines).lines_used, 0);
-  // A submap grid has no wall directions: no line is used against it.
+  // A submap grid has no wall directions: no line is used against it, unless the merged grid gives them (the
+  // localizer matching single submaps, match_fused_submaps false).
   EXPECT_EQ(matcher.match(truth, truth, points, targetsAt(truth), &lines).lines_used, 0);
+  EXPECT_EQ(matcher.match(truth, truth, points, targetsAt(truth), &lines, &world().frozen->merged()).lines_used,
+            with.lines_used);
 }
 
 TEST(CeresScanMatcher, RecoversAKnownOffsetAgainstASubmap) {

@@ -22,8 +22,8 @@ struct CeresScanMatcherOptions {
   // Scan points are not independent (a wall is one observation, not hundreds): the information of a match is
   // that of this many independent points, at most.
   double max_independent_points = 30.0;
-  // Heading from wall directions: each straight piece of the scan (scan_lines.h) near a wall of the first
-  // target whose direction it matches within line_max_angle adds a heading residual, in units of the fit's
+  // Heading from wall directions: each straight piece of the scan (scan_lines.h) near a wall of the direction
+  // grid whose direction it matches within line_max_angle adds a heading residual, in units of the fit's
   // std (with line_direction_sigma_floor for the map's rasterized walls), times line_weight relative to the
   // scan points' information. 0 switches it off.
   double line_weight = 2.0;
@@ -53,9 +53,11 @@ class CeresScanMatcher {
  public:
   explicit CeresScanMatcher(const CeresScanMatcherOptions& options = {}) : options_(options) {}
   // `points`: scan end points in the robot frame. Starts at `initial`, pulled towards `prior`.
-  // `lines` (optional): the scan's straight pieces, associated with the first target's walls at `initial`.
+  // `lines` (optional): the scan's straight pieces, associated at `initial` with the walls of `directions` (a
+  // grid built with wall directions; default: the first target's grid).
   ScanMatch match(const Pose2& prior, const Pose2& initial, const std::vector<Eigen::Vector2d>& points,
-                  const std::vector<MatchTarget>& targets, const std::vector<ScanLine>* lines = nullptr) const;
+                  const std::vector<MatchTarget>& targets, const std::vector<ScanLine>* lines = nullptr,
+                  const MatchingGrid* directions = nullptr) const;
 
  private:
   // Factor from information units to Ceres cost for a scan of n points (sigma^2 / min(n, cap)).

@@ -63,6 +63,10 @@ class GraphLocalizer {
   bool trySearch(double stamp, const std::vector<Eigen::Vector2d>& points, const Pose2& odom, bool global,
                  const Pose2& center, double linear, double angular, const Acceptance& accept = nullptr);
   std::vector<MatchTarget> frozenTargets(const Pose2& pose) const;
+  // Ceres match from `start` (also the prior) with the scan's lines against the merged map's wall directions
+  // (in both matching modes; no lines are extracted with line_weight 0).
+  ScanMatch matchScan(const Pose2& start, const std::vector<Eigen::Vector2d>& points,
+                      const std::vector<MatchTarget>& targets) const;
   double trackingScore(const Pose2& pose, const std::vector<Eigen::Vector2d>& points) const;
   std::vector<Eigen::Vector2d> thin(const std::vector<Eigen::Vector2d>& points, size_t n) const;
 
