@@ -37,6 +37,8 @@ lost_timeout: 2.0
 lost_min_violation: 0.05        # a low score is lost only if the scan contradicts the pose (behind walls) ...
 lost_min_contradicting_nodes: 3
 lost_timeout_unexplained: 10.0  # ... or stays low this long
+lost_violation: 0.15            # lost whatever the score: average share of the scan behind walls (0 = off)
+lost_violation_time_constant: 3.0
 initial_search_timeout: 1.0    # s: a given pose whose search finds nothing is taken as is (odometry-propagated)
 relocalization_margin: 0.25    # a relocalization candidate must score this much more than the tracked pose
 max_violation_fraction: 0.1    # ... and have less than this share of its scan behind walls (clutter only shortens beams)

@@ -61,6 +61,8 @@ LocalizerConfig readLocalizerConfig(const bim_map_server::ParameterSource& p) {
   get(p, "lost_min_violation", &c.lost_min_violation);
   get(p, "lost_min_contradicting_nodes", &c.lost_min_contradicting_nodes);
   get(p, "lost_timeout_unexplained", &c.lost_timeout_unexplained);
+  get(p, "lost_violation", &c.lost_violation);
+  get(p, "lost_violation_time_constant", &c.lost_violation_time_constant);
   get(p, "handoff_max_violation_fraction", &c.handoff_max_violation_fraction);
   get(p, "relocalization_margin", &c.relocalization_margin);
   get(p, "initial_search_timeout", &c.initial_search_timeout);

@@ -46,7 +46,9 @@ void GraphLocalizer::reset() {
   pending_pose_.reset();
   global_ = false;
   state_ = LocalizerState::kIdle;
-  below_since_ = lost_since_ = -1.0;
+  below_since_ = lost_since_ = violation_stamp_ = -1.0;
+  violation_average_ = 0.0;
+  lost_by_violation_ = false;
   contradicting_nodes_ = 0;
   typical_score_ = 0.0;
   typical_stamp_ = -1.0;
@@ -142,7 +144,9 @@ bool GraphLocalizer::initialize(double stamp, const std::vector<Eigen::Vector2d>
   const Eigen::Matrix3d vague = Eigen::Vector3d(1.0 / 0.01, 1.0 / 0.01, 1.0 / 0.0025).asDiagonal();
   window_.setAnchorCovariance((m.information + vague).inverse());
   state_ = LocalizerState::kTracking;
-  below_since_ = lost_since_ = -1.0;
+  below_since_ = lost_since_ = violation_stamp_ = -1.0;
+  violation_average_ = 0.0;
+  lost_by_violation_ = false;
   contradicting_nodes_ = 0;
   pending_pose_.reset();
   global_ = false;
@@ -162,7 +166,9 @@ bool GraphLocalizer::trySearch(double stamp, const std::vector<Eigen::Vector2d>&
   const std::vector<Eigen::Vector2d> few = thin(points, static_cast<size_t>(config_.search_max_points));
   const CorrelativeMatch c = global ? search_.matchGlobal(few) : search_.match(center, linear, angular, few, config_.search.min_score);
   if (!c.found) return false;
-  return initialize(stamp, points, odom, c.pose, accept);
+  // A search result must be physically possible, whoever asked: hardly any of its scan behind the map's walls.
+  const Acceptance possible = [this](double, double violation) { return violation < config_.max_violation_fraction; };
+  return initialize(stamp, points, odom, c.pose, accept ? accept : possible);
 }
 
 LocalizerUpdate GraphLocalizer::addScan(double stamp, const std::vector<Eigen::Vector2d>& points, const Pose2& odom) {
@@ -270,15 +276,25 @@ LocalizerUpdate GraphLocalizer::addScan(double stamp, const std::vector<Eigen::V
   } else {
     below_since_ = -1.0;
   }
-  // Lost: a low score that the scan contradicts (points behind walls), or that lasts unexplained.
+  const double va = violation_stamp_ < 0.0 ? 1.0
+                                           : 1.0 - std::exp(-std::max(0.0, stamp - violation_stamp_) /
+                                                            config_.lost_violation_time_constant);
+  violation_average_ += va * (u.violation - violation_average_);
+  violation_stamp_ = stamp;
+  // Lost: a low score that the scan contradicts (points behind walls), or that lasts unexplained; or a scan
+  // that stays behind walls whatever the score.
   const bool contradicted = contradicting_nodes_ >= config_.lost_min_contradicting_nodes;
-  if (state_ == LocalizerState::kTracking && below_since_ >= 0.0 && stamp - below_since_ > config_.lost_timeout &&
-      (contradicted || stamp - below_since_ > config_.lost_timeout_unexplained)) {
+  const bool low = below_since_ >= 0.0 && stamp - below_since_ > config_.lost_timeout &&
+                   (contradicted || stamp - below_since_ > config_.lost_timeout_unexplained);
+  const bool violated = config_.lost_violation > 0.0 && violation_average_ >= config_.lost_violation;
+  if (state_ == LocalizerState::kTracking && (low || violated)) {
     state_ = LocalizerState::kLost;
     lost_since_ = stamp;
+    lost_by_violation_ = !low;
     u.event = "lost";
   } else if (state_ == LocalizerState::kLost) {
-    if (below_since_ < 0.0 && !contradicted_now) {
+    const bool clean = !lost_by_violation_ || violation_average_ < config_.lost_min_violation;
+    if (below_since_ < 0.0 && !contradicted_now && clean) {
       state_ = LocalizerState::kTracking;
       u.event = "recovered";
     } else if (stamp - last_search_stamp_ >= config_.relocalization_period &&

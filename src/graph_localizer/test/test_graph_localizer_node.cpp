@@ -334,6 +334,18 @@ TEST(GraphLocalizerNode, ReplayToolTracksTheBagAndNamesBadInput) {
                                    &code);
   EXPECT_NE(code, 0);
   EXPECT_NE(typo.find("window_sise: no such graph_localizer parameter"), std::string::npos) << typo;
+  // A hand-off as GMCL would send it: one outside the building is never taken (its whole scan would lie behind
+  // walls), so the run never tracks; a malformed one is named.
+  const std::string outside = capture(std::string(GRAPH_LOCALIZER_REPLAY) + " --bag " + g_dir + "/run.bag --pbstream " +
+                                          g_dir + "/building.pbstream --handoff 0,-50,-50,0",
+                                      &code);
+  EXPECT_NE(code, 0);
+  EXPECT_NE(outside.find("never tracking"), std::string::npos) << outside;
+  const std::string malformed = capture(std::string(GRAPH_LOCALIZER_REPLAY) + " --bag " + g_dir + "/run.bag --pbstream " +
+                                            g_dir + "/building.pbstream --handoff 1,2,3",
+                                        &code);
+  EXPECT_NE(code, 0);
+  EXPECT_NE(malformed.find("--handoff 1,2,3: expected T,X,Y,YAW"), std::string::npos) << malformed;
 }
 
 TEST(GraphLocalizerNode, TracksOnAMapWrittenByRealCartographer) {

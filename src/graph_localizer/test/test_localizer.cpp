@@ -232,6 +232,41 @@ TEST(GraphLocalizer, AnOdometryJumpPutsTheScanBehindWallsAndReadsAsLost) {
   EXPECT_LT(lost_at, config.lost_timeout + 1.5);
 }
 
+TEST(GraphLocalizer, AScanThatStaysBehindWallsIsLostWhateverTheScore) {
+  // The odometry jump again, with a score that never reads as low (a look-alike pose in clutter keeps a
+  // typical score): only the share of the scan behind walls, its average reaching lost_violation, says lost
+  // (within a few of the average's time constants). Back on the truth by the local search, it tracks again.
+  auto run = [](double lost_violation, double* lost_at, Pose2* last) {
+    LocalizerConfig config;
+    config.lost_score = 0.0;
+    config.lost_score_relative = 0.0;
+    config.lost_violation = lost_violation;
+    GraphLocalizer loc(world().frozen, config);
+    const Pose2 pose(4.0, 3.0, 0.3);
+    loc.setPose(pose, false);
+    double t = 0.0;
+    standAt(loc, pose, &t);
+    EXPECT_EQ(loc.state(), LocalizerState::kTracking);
+    *lost_at = -1.0;
+    for (int i = 0; i < 200; ++i, t += 0.1) {
+      const LocalizerUpdate u = loc.addScan(t, test::scanAt(world().caster, pose), Pose2(0.4, -0.3, 0.25));
+      if (loc.state() == LocalizerState::kLost && *lost_at < 0.0) *lost_at = t - 4.0;
+      *last = u.pose;
+      if (*lost_at >= 0.0 && loc.state() == LocalizerState::kTracking) return loc.state();
+    }
+    return loc.state();
+  };
+  double lost_at = -1.0;
+  Pose2 last;
+  EXPECT_EQ(run(0.0, &lost_at, &last), LocalizerState::kTracking);
+  EXPECT_LT(lost_at, 0.0) << "lost without the violation rule at " << lost_at;
+  EXPECT_GT(last.distanceTo(Pose2(4.0, 3.0, 0.3)), 0.2);  // following the jumped odometry
+  EXPECT_EQ(run(LocalizerConfig().lost_violation, &lost_at, &last), LocalizerState::kTracking);
+  ASSERT_GE(lost_at, 0.0) << "never reported lost";
+  EXPECT_LT(lost_at, 3.0 * LocalizerConfig().lost_violation_time_constant);
+  EXPECT_LT(last.distanceTo(Pose2(4.0, 3.0, 0.3)), 0.05);
+}
+
 TEST(GraphLocalizer, ViolationCountsBeamsThroughWallsAndPosesOutsideTheMap) {
   // At the true pose nothing is behind a wall; 0.5 m / 15 deg off, the scan passes through walls; a pose outside
   // the building (facing away: none of its beams crosses a wall) is impossible as a whole.

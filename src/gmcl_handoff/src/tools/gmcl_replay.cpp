@@ -42,13 +42,22 @@ bool posesAt(const ogm2pgbm::RecordedRun& rec, double t, TPose2D* odom, TPose2D*
   return true;
 }
 
+// One filter update: its estimate, the error against the ground truth, and whether a hand-off went out.
+struct Update {
+  double t = 0.0;  // s after the first scan
+  TPose2D pose;
+  double err_trans = 0.0, err_rot = 0.0;  // m, rad
+  double score = 0.0, consistency = 0.0;
+  double cov_xx = 0.0, cov_yy = 0.0, cov_aa = 0.0;
+  bool handoff = false;
+};
+
 struct RunResult {
-  std::vector<double> t, err_trans, err_rot, score, consistency, cov_xx, cov_yy, cov_aa;  // per filter update
+  std::vector<Update> history;  // per filter update
   double handoff_time = -1.0;                 // s after the first scan; < 0: never
   double handoff_error = 0.0;                 // m
   int handoffs = 0;
   double cpu_seconds = 0.0;
-  size_t updates = 0;
   double particles = 0.0;  // summed over updates
 };
 
@@ -84,26 +93,28 @@ RunResult run(const ogm2pgbm::RecordedRun& rec, const bim_map_server::OccupancyM
     const auto rep = filter.process(odom, scan);
     out.cpu_seconds += rep.seconds;
     if (!rep.updated) continue;
-    ++out.updates;
     out.particles += filter.estimate().particles;
     if (rep.spread) monitor.onFilterReset();
     const auto& e = filter.estimate();
     const double et = std::hypot(e.pose.x - truth.x, e.pose.y - truth.y);
-    out.t.push_back(t - t0);
-    out.err_trans.push_back(et);
-    out.err_rot.push_back(std::abs(mrpt::math::wrapToPi(e.pose.phi - truth.phi)));
-    out.score.push_back(e.match_score);
-    out.consistency.push_back(e.consistency);
-    out.cov_xx.push_back(e.cov(0, 0)), out.cov_yy.push_back(e.cov(1, 1)), out.cov_aa.push_back(e.cov(2, 2));
-    if (monitor.onEstimate(t, e.cov, e.match_score)) {
-      if (out.handoffs++ == 0) out.handoff_time = t - t0, out.handoff_error = et;
-    }
+    Update u;
+    u.t = t - t0;
+    u.pose = e.pose;
+    u.err_trans = et;
+    u.err_rot = std::abs(mrpt::math::wrapToPi(e.pose.phi - truth.phi));
+    u.score = e.match_score;
+    u.consistency = e.consistency;
+    u.cov_xx = e.cov(0, 0), u.cov_yy = e.cov(1, 1), u.cov_aa = e.cov(2, 2);
+    u.handoff = monitor.onEstimate(t, e.cov, e.match_score);
+    if (u.handoff && out.handoffs++ == 0) out.handoff_time = t - t0, out.handoff_error = et;
+    out.history.push_back(u);
     monitor.onTime(t);
     // Early stop: converged (within 0.5 m for the last 2 s of updates) and the first hand-off made.
     if (until_converged && out.handoffs > 0 && et < 0.5) {
-      double good_since = out.t.back();
-      for (size_t k = out.t.size(); k-- > 0 && out.err_trans[k] < 0.5;) good_since = out.t[k];
-      if (out.t.back() - good_since >= 2.0) break;
+      const auto& v = out.history;
+      double good_since = v.back().t;
+      for (size_t k = v.size(); k-- > 0 && v[k].err_trans < 0.5;) good_since = v[k].t;
+      if (v.back().t - good_since >= 2.0) break;
     }
   }
   return out;
@@ -112,12 +123,13 @@ RunResult run(const ogm2pgbm::RecordedRun& rec, const bim_map_server::OccupancyM
 // The bench's convergence (bench/scenario_bench/metrics.py): the first update from which the error stays
 // below 0.5 m for 2 s.
 double convergenceTime(const RunResult& r) {
-  const size_t n = r.t.size();
+  const auto& v = r.history;
+  const size_t n = v.size();
   double next_bad = INFINITY;
   double tc = -1.0;
   for (size_t k = n; k-- > 0;) {
-    if (r.err_trans[k] >= 0.5) next_bad = r.t[k];
-    else if (next_bad > r.t[k] + 2.0 && r.t.back() >= r.t[k] + 2.0) tc = r.t[k];
+    if (v[k].err_trans >= 0.5) next_bad = v[k].t;
+    else if (next_bad > v[k].t + 2.0 && v.back().t >= v[k].t + 2.0) tc = v[k].t;
   }
   return tc;
 }
@@ -213,7 +225,7 @@ int main(int argc, char** argv) {
       std::fprintf(stderr, "gmcl_replay: cannot write %s\n", csv_path.c_str());
       return 1;
     }
-    csv << "run,t,err_trans_m,err_rot_deg,match_score,consistency,cov_xx,cov_yy,cov_aa\n";
+    csv << "run,t,x,y,yaw,err_trans_m,err_rot_deg,match_score,consistency,cov_xx,cov_yy,cov_aa,handoff\n";
   }
   std::vector<double> conv_times, handoff_times, rmse_t, rmse_r, cpu_per_update;
   int successes = 0, wrong_handoffs = 0;
@@ -223,18 +235,22 @@ int main(int argc, char** argv) {
     const auto wall0 = std::chrono::steady_clock::now();
     const RunResult r = run(rec, map, c, global, start, until_converged);
     const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
-    for (size_t i = 0; i < r.t.size() && csv; ++i)
-      csv << k << ',' << r.t[i] << ',' << r.err_trans[i] << ',' << r.err_rot[i] * 180.0 / M_PI << ',' << r.score[i] << ',' << r.consistency[i] << ','
-          << r.cov_xx[i] << ',' << r.cov_yy[i] << ',' << r.cov_aa[i] << '\n';
-    if (r.updates) cpu_per_update.push_back(r.cpu_seconds / r.updates);
+    for (const Update& u : r.history)
+      if (csv)
+        csv << k << ',' << u.t << ',' << u.pose.x << ',' << u.pose.y << ',' << u.pose.phi << ',' << u.err_trans << ','
+            << u.err_rot * 180.0 / M_PI << ',' << u.score << ',' << u.consistency << ',' << u.cov_xx << ',' << u.cov_yy
+            << ',' << u.cov_aa << ',' << u.handoff << '\n';
+    if (!r.history.empty()) cpu_per_update.push_back(r.cpu_seconds / r.history.size());
     const double tc = global ? convergenceTime(r) : 0.0;
     const bool ok = global ? (tc >= 0.0 && tc <= 0.95 * duration) : true;
     size_t from = 0;
     if (global && ok)
-      while (from < r.t.size() && r.t[from] < tc) ++from;
-    const double et = rms(r.err_trans, from), er = rms(r.err_rot, from) * 180.0 / M_PI;
+      while (from < r.history.size() && r.history[from].t < tc) ++from;
+    std::vector<double> err_trans, err_rot;
+    for (const Update& u : r.history) err_trans.push_back(u.err_trans), err_rot.push_back(u.err_rot);
+    const double et = rms(err_trans, from), er = rms(err_rot, from) * 180.0 / M_PI;
     double worst = 0.0;
-    for (size_t i = from; i < r.err_trans.size(); ++i) worst = std::max(worst, r.err_trans[i]);
+    for (size_t i = from; i < err_trans.size(); ++i) worst = std::max(worst, err_trans[i]);
     if (r.handoffs && r.handoff_error > 0.5) ++wrong_handoffs;
     if (ok) {
       ++successes;
@@ -247,12 +263,12 @@ int main(int argc, char** argv) {
                   "max %.2f m, %zu updates, %.1f s wall\n",
                   k, c.seed, ok ? "converged at " : "did not converge", ok ? (std::to_string(tc) + " s").c_str() : "",
                   r.handoff_time >= 0 ? (std::to_string(r.handoff_time) + " s").c_str() : "never", r.handoff_error,
-                  r.handoffs, 100.0 * et, er, worst, r.updates, wall);
+                  r.handoffs, 100.0 * et, er, worst, r.history.size(), wall);
     else
       std::printf("run %2d (seed %u): RMSE %.2f cm / %.2f deg, max %.2f m, %zu updates, %.1f ms CPU per update, "
                   "%.0f particles on average, %.1f s wall\n",
-                  k, c.seed, 100.0 * et, er, worst, r.updates, 1e3 * r.cpu_seconds / std::max<size_t>(1, r.updates),
-                  r.particles / std::max<size_t>(1, r.updates), wall);
+                  k, c.seed, 100.0 * et, er, worst, r.history.size(), 1e3 * r.cpu_seconds / std::max<size_t>(1, r.history.size()),
+                  r.particles / std::max<size_t>(1, r.history.size()), wall);
   }
   std::printf("summary: %d/%d %s", successes, runs, global ? "converged" : "runs");
   if (global && !conv_times.empty())

@@ -87,6 +87,9 @@ class GraphLocalizer {
   double below_since_ = -1.0;  // stamp since which the score is below lost_score, < 0 when fine
   int contradicting_nodes_ = 0;  // nodes since below_since_ with lost_min_violation of their scan behind walls
   double lost_since_ = -1.0;
+  double violation_average_ = 0.0;  // slow average of the violation share (lost_violation_time_constant)
+  double violation_stamp_ = -1.0;   // of its last update, < 0 before the first
+  bool lost_by_violation_ = false;
   double typical_score_ = 0.0;   // slow average of the score while tracking well
   double typical_stamp_ = -1.0;
   LocalizerUpdate last_;

@@ -59,10 +59,18 @@ struct LocalizerConfig {
   double lost_min_violation = 0.05;
   int lost_min_contradicting_nodes = 3;
   double lost_timeout_unexplained = 10.0;        // s
+  // Whatever the score: an average share of the scan behind the map's walls (time constant
+  // lost_violation_time_constant) of lost_violation or more is lost too; back to tracking then also needs the
+  // average below lost_min_violation. A look-alike pose in clutter can keep a typical score (bench S3, after a
+  // wrong hand-off: averages 0.19-0.24); at the true pose the bench's 16 runs stay below 0.005, on the real
+  // Cartographer map of OGM_empty, whose SLAM drift puts rooms 0.3 m off the building, at 0.10. 0 = off.
+  double lost_violation = 0.15;
+  double lost_violation_time_constant = 3.0;     // s
   // A relocalization candidate (while lost) must score at least the lost threshold and this much more than
   // the tracked pose, and have less than max_violation_fraction of its scan behind the map's walls (further
   // than violation_distance behind the free space's boundary): furniture, clutter and people only shorten
-  // beams, so at the true pose hardly any point lies behind a wall, while a look-alike pose has some.
+  // beams, so at the true pose hardly any point lies behind a wall, while a look-alike pose has some. Any
+  // search result (around a given pose, whole-map) needs less than max_violation_fraction too.
   double relocalization_margin = 0.25;
   double max_violation_fraction = 0.1;
   double violation_distance = 0.15;              // m (shifted partitions move walls by up to ~0.15 m)

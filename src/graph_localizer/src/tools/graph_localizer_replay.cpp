@@ -34,11 +34,14 @@ Pose2 toPose2(const ogm2pgbm::Pose2D& p) { return Pose2(p.x, p.y, p.yaw); }
 
 int usage(const char* why) {
   std::fprintf(stderr,
-               "%s\nusage: graph_localizer_replay --bag BAG --pbstream MAP.pbstream [--global] [--set name=value ...]\n"
-               "                              [--csv FILE] [--scan /scan] [--odom /odom] [--truth /ground_truth]\n"
+               "%s\nusage: graph_localizer_replay --bag BAG --pbstream MAP.pbstream [--global | --handoff T,X,Y,YAW ...]\n"
+               "                              [--set name=value ...] [--csv FILE] [--scan /scan] [--odom /odom]\n"
+               "                              [--truth /ground_truth]\n"
                "  Tracking (default): starts at the bag's first true pose (as initial_pose_* with the search);\n"
                "  --global: no initial pose (whole-map search). Prints the RMSE over the tracked scans, the final\n"
                "  error, lost episodes and the processing time per scan and per node (median / p99 / max).\n"
+               "  --handoff: GMCL's hand-off poses (T s after the first scan; e.g. from gmcl_replay --csv), taken as the\n"
+               "  nodelet takes them (searched around, not trusted) until it first tracks; starts waiting for the first.\n"
                "  --set: any graph_localizer parameter of README.md (e.g. --set truncation=0.08).\n",
                why);
   return 2;
@@ -51,6 +54,7 @@ int main(int argc, char** argv) {
   ogm2pgbm::RecordedRunTopics topics;
   bool global = false;
   std::map<std::string, std::string> sets;
+  std::vector<std::pair<double, Pose2>> handoffs;  // (s after the first scan, pose), in time order
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     if (a == "-h" || a == "--help") return usage("");
@@ -66,6 +70,14 @@ int main(int argc, char** argv) {
     else if (a == "--scan") topics.scan = v;
     else if (a == "--odom") topics.odom = v;
     else if (a == "--truth") topics.truth = v;
+    else if (a == "--handoff") {
+      double t = 0.0, x = 0.0, y = 0.0, yaw = 0.0;
+      char end = 0;
+      if (std::sscanf(v.c_str(), "%lf,%lf,%lf,%lf%c", &t, &x, &y, &yaw, &end) != 4 || !std::isfinite(t + x + y + yaw))
+        return usage(("--handoff " + v + ": expected T,X,Y,YAW (s, m, m, rad)").c_str());
+      if (!handoffs.empty() && t < handoffs.back().first) return usage("--handoff: give them in time order");
+      handoffs.emplace_back(t, Pose2(x, y, yaw));
+    }
     else if (a == "--set") {
       if (!bim_map_server::KeyValueSource::parseAssignment(v, &sets))
         return usage(("--set " + v + ": expected name=value").c_str());
@@ -106,7 +118,8 @@ int main(int argc, char** argv) {
   const double duration = rec.scans.back().header.stamp.toSec() - t0;
   std::printf("bag %s: %zu scans (%zu beams) over %.1f s; pbstream %s (%zu submaps, loaded in %.2f s); %s\n",
               bag_path.c_str(), rec.scans.size(), rec.scans.front().ranges.size(), duration, pbstream_path.c_str(),
-              map->submaps().size(), load_s, global ? "global localization" : "tracking from the true start pose");
+              map->submaps().size(), load_s,
+              global ? "global localization" : handoffs.empty() ? "tracking from the true start pose" : "waiting for hand-offs");
 
   std::ofstream csv;
   if (!csv_path.empty()) {
@@ -120,11 +133,16 @@ int main(int argc, char** argv) {
 
   graph_localizer::ScanPreprocessor preprocessor(config.scan);
   graph_localizer::GraphLocalizer localizer(map, config);
+  if (global && !handoffs.empty()) return usage("--global and --handoff exclude each other");
   if (global) localizer.startGlobalLocalization();
-  else localizer.setPose(toPose2(rec.truth.at(t0)), true);
+  else if (handoffs.empty()) localizer.setPose(toPose2(rec.truth.at(t0)), true);
+  size_t next_handoff = 0;
 
   std::vector<double> err_t, err_r, scan_ms, node_ms;
   double first_tracking = -1.0, final_error = NAN, final_rot = NAN, worst = 0.0;
+  // Seconds tracked, of them more than 0.5 m off (a look-alike taken for the truth), and since when the
+  // estimate is tracking within 0.5 m for good.
+  double tracked_s = 0.0, wrong_s = 0.0, right_since = 0.0, previous_t = NAN;
   int lost_episodes = 0, skipped = 0;
   graph_localizer::LocalizerState previous = localizer.state();
   const auto wall0 = std::chrono::steady_clock::now();
@@ -145,6 +163,15 @@ int main(int argc, char** argv) {
       ++skipped;
       continue;
     }
+    // GMCL's hand-offs as the nodelet takes them (searched around, not trusted), until the localizer first
+    // tracks: a GMCL run on its own goes on from its own estimate, while in the system it restarts its global
+    // localization when the graph localizer is lost (the system rostests cover that).
+    for (; next_handoff < handoffs.size() && handoffs[next_handoff].first <= t - t0; ++next_handoff) {
+      if (first_tracking >= 0.0) continue;
+      localizer.setPose(handoffs[next_handoff].second, true, /*trusted=*/false);
+      if (csv) csv << (t - t0) << ",handoff," << handoffs[next_handoff].second.x << ',' << handoffs[next_handoff].second.y
+                   << ',' << handoffs[next_handoff].second.yaw << ",,,,,,,,,,handoff\n";
+    }
     const graph_localizer::LocalizerUpdate u = localizer.addScan(t, points, toPose2(odom));
     const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - c0).count();
     scan_ms.push_back(ms);
@@ -155,7 +182,14 @@ int main(int argc, char** argv) {
     // Errors of every pose (the CSV shows them while lost too); the figures count the tracked ones.
     const double et = u.has_pose ? std::hypot(u.pose.x - truth.x, u.pose.y - truth.y) : NAN;
     const double er = u.has_pose ? std::abs(graph_localizer::normalizeAngle(u.pose.yaw - truth.yaw)) * 180.0 / M_PI : NAN;
-    if (u.state == graph_localizer::LocalizerState::kTracking && u.has_pose) {
+    const bool tracking = u.state == graph_localizer::LocalizerState::kTracking && u.has_pose;
+    if (tracking && std::isfinite(previous_t)) {
+      tracked_s += t - previous_t;
+      if (et > 0.5) wrong_s += t - previous_t;
+    }
+    if (!tracking || et > 0.5) right_since = t - t0;
+    previous_t = t;
+    if (tracking) {
       if (first_tracking < 0.0) first_tracking = t - t0;
       err_t.push_back(et), err_r.push_back(er);
       worst = std::max(worst, et);
@@ -177,6 +211,8 @@ int main(int argc, char** argv) {
               first_tracking, err_t.size(), rec.scans.size(), 100.0 * rms(err_t), rms(err_r),
               100.0 * percentile(err_t, 0.5), percentile(err_r, 0.5), 100.0 * percentile(err_t, 0.99),
               percentile(err_r, 0.99), 100.0 * worst, 100.0 * final_error, final_rot, lost_episodes, skipped);
+  std::printf("tracking for %.1f s, %.1f s of it more than 0.5 m off; within 0.5 m for good from %.1f s\n", tracked_s,
+              wrong_s, right_since);
   std::printf("processing time per scan: median %.3f ms, p99 %.3f ms, max %.3f ms; per node (%zu): median %.3f ms, "
               "p99 %.3f ms, max %.3f ms; %.1f s wall for %.1f s of data (%.0fx real time)\n",
               percentile(scan_ms, 0.5), percentile(scan_ms, 0.99), percentile(scan_ms, 1.0), node_ms.size(),
