@@ -40,18 +40,21 @@ void GraphLocalizer::startGlobalLocalization() {
   last_search_stamp_ = -1e300;
 }
 
+void GraphLocalizer::resetMonitor() {
+  below_since_ = lost_since_ = -1.0;
+  violation_ = SlowAverage();
+  lost_by_violation_ = false;
+  contradicting_nodes_ = 0;
+}
+
 void GraphLocalizer::reset() {
   window_.clear();
   local_submap_.clear();
   pending_pose_.reset();
   global_ = false;
   state_ = LocalizerState::kIdle;
-  below_since_ = lost_since_ = violation_stamp_ = -1.0;
-  violation_average_ = 0.0;
-  lost_by_violation_ = false;
-  contradicting_nodes_ = 0;
-  typical_score_ = 0.0;
-  typical_stamp_ = -1.0;
+  resetMonitor();
+  typical_ = SlowAverage();
   last_ = LocalizerUpdate();
 }
 
@@ -144,10 +147,7 @@ bool GraphLocalizer::initialize(double stamp, const std::vector<Eigen::Vector2d>
   const Eigen::Matrix3d vague = Eigen::Vector3d(1.0 / 0.01, 1.0 / 0.01, 1.0 / 0.0025).asDiagonal();
   window_.setAnchorCovariance((m.information + vague).inverse());
   state_ = LocalizerState::kTracking;
-  below_since_ = lost_since_ = violation_stamp_ = -1.0;
-  violation_average_ = 0.0;
-  lost_by_violation_ = false;
-  contradicting_nodes_ = 0;
+  resetMonitor();
   pending_pose_.reset();
   global_ = false;
   last_.state = state_;
@@ -262,12 +262,9 @@ LocalizerUpdate GraphLocalizer::addScan(double stamp, const std::vector<Eigen::V
 
   // Tracking monitor: the score is judged against what is typical here (clutter lowers it everywhere), with
   // an absolute floor.
-  const double threshold = std::max(config_.lost_score, config_.lost_score_relative * typical_score_);
+  const double threshold = std::max(config_.lost_score, config_.lost_score_relative * typical_.value);
   if (u.score >= threshold && state_ == LocalizerState::kTracking) {
-    const double dt = std::max(0.0, stamp - typical_stamp_);
-    const double a = typical_stamp_ < 0.0 ? 1.0 : 1.0 - std::exp(-dt / config_.typical_score_time_constant);
-    typical_score_ += a * (u.score - typical_score_);
-    typical_stamp_ = stamp;
+    typical_.add(stamp, u.score, config_.typical_score_time_constant);
   }
   const bool contradicted_now = u.violation >= config_.lost_min_violation;
   if (u.score < threshold) {
@@ -276,24 +273,20 @@ LocalizerUpdate GraphLocalizer::addScan(double stamp, const std::vector<Eigen::V
   } else {
     below_since_ = -1.0;
   }
-  const double va = violation_stamp_ < 0.0 ? 1.0
-                                           : 1.0 - std::exp(-std::max(0.0, stamp - violation_stamp_) /
-                                                            config_.lost_violation_time_constant);
-  violation_average_ += va * (u.violation - violation_average_);
-  violation_stamp_ = stamp;
+  violation_.add(stamp, u.violation, config_.lost_violation_time_constant);
   // Lost: a low score that the scan contradicts (points behind walls), or that lasts unexplained; or a scan
   // that stays behind walls whatever the score.
   const bool contradicted = contradicting_nodes_ >= config_.lost_min_contradicting_nodes;
   const bool low = below_since_ >= 0.0 && stamp - below_since_ > config_.lost_timeout &&
                    (contradicted || stamp - below_since_ > config_.lost_timeout_unexplained);
-  const bool violated = config_.lost_violation > 0.0 && violation_average_ >= config_.lost_violation;
+  const bool violated = config_.lost_violation > 0.0 && violation_.value >= config_.lost_violation;
   if (state_ == LocalizerState::kTracking && (low || violated)) {
     state_ = LocalizerState::kLost;
     lost_since_ = stamp;
     lost_by_violation_ = !low;
     u.event = "lost";
   } else if (state_ == LocalizerState::kLost) {
-    const bool clean = !lost_by_violation_ || violation_average_ < config_.lost_min_violation;
+    const bool clean = !lost_by_violation_ || violation_.value < config_.lost_min_violation;
     if (below_since_ < 0.0 && !contradicted_now && clean) {
       state_ = LocalizerState::kTracking;
       u.event = "recovered";

@@ -3,6 +3,8 @@
 // monitor, branch-and-bound (re)initialization). ROS-free; the nodelet feeds it scans and odometry.
 #pragma once
 
+#include <algorithm>
+#include <cmath>
 #include <memory>
 #include <functional>
 #include <optional>
@@ -15,6 +17,18 @@
 namespace graph_localizer {
 
 enum class LocalizerState { kIdle, kInitializing, kTracking, kLost };
+
+// Exponential average over time (irregular samples): the first sample sets it, each later one pulls it by
+// 1 - exp(-dt / time_constant).
+struct SlowAverage {
+  double value = 0.0;
+  double stamp = -1.0;  // of the last sample, < 0 before the first
+  void add(double t, double x, double time_constant) {
+    const double a = stamp < 0.0 ? 1.0 : 1.0 - std::exp(-std::max(0.0, t - stamp) / time_constant);
+    value += a * (x - value);
+    stamp = t;
+  }
+};
 const char* toString(LocalizerState s);
 
 struct LocalizerUpdate {
@@ -87,12 +101,12 @@ class GraphLocalizer {
   double below_since_ = -1.0;  // stamp since which the score is below lost_score, < 0 when fine
   int contradicting_nodes_ = 0;  // nodes since below_since_ with lost_min_violation of their scan behind walls
   double lost_since_ = -1.0;
-  double violation_average_ = 0.0;  // slow average of the violation share (lost_violation_time_constant)
-  double violation_stamp_ = -1.0;   // of its last update, < 0 before the first
+  SlowAverage violation_;          // of the violation share (lost_violation_time_constant)
   bool lost_by_violation_ = false;
-  double typical_score_ = 0.0;   // slow average of the score while tracking well
-  double typical_stamp_ = -1.0;
+  SlowAverage typical_;          // of the score while tracking well (typical_score_time_constant)
   LocalizerUpdate last_;
+
+  void resetMonitor();  // the lost / recovered bookkeeping, as after an initialization
 };
 
 }  // namespace graph_localizer
