@@ -90,6 +90,13 @@ LocalizerUpdate standAt(GraphLocalizer& loc, const Pose2& pose, double* t, int s
   return u;
 }
 
+// Starts `loc` at `pose` (no search) and stands there for `scans` scans from t = 0 on; the last update.
+LocalizerUpdate startAt(GraphLocalizer& loc, const Pose2& pose, double* t, int scans = 40) {
+  loc.setPose(pose, false);
+  *t = 0.0;
+  return standAt(loc, pose, t, scans);
+}
+
 // `count` discs of `radius` evenly on a circle of `distance` around `centre`: furniture the map does not have.
 std::vector<ogm2pgbm::Disc> ringOfDiscs(const Pose2& centre, double distance, int count, double radius) {
   std::vector<ogm2pgbm::Disc> discs;
@@ -148,9 +155,8 @@ TEST(GraphLocalizer, ReportsLostAfterAKidnappingAndRelocalizes) {
   config.lost_global_after = 2.0;
   GraphLocalizer loc(world().frozen, config);
   const Pose2 start(3.0, 2.0, 0.4);
-  loc.setPose(start, false);
   double t = 0.0;
-  standAt(loc, start, &t, 20);
+  startAt(loc, start, &t, 20);
   ASSERT_EQ(loc.state(), LocalizerState::kTracking);
   // Carried to the other room: odometry says it did not move.
   const Pose2 elsewhere(11.0, 6.5, -1.0);
@@ -172,9 +178,8 @@ TEST(GraphLocalizer, StaysTrackingWhenFurnitureHidesTheWalls) {
   LocalizerConfig config;
   GraphLocalizer loc(world().frozen, config);
   const Pose2 pose(3.0, 2.5, 0.3);
-  loc.setPose(pose, false);
   double t = 0.0;
-  LocalizerUpdate u = standAt(loc, pose, &t);
+  LocalizerUpdate u = startAt(loc, pose, &t);
   ASSERT_EQ(loc.state(), LocalizerState::kTracking);
   const double open_score = u.score;
   const std::vector<ogm2pgbm::Disc> furniture = ringOfDiscs(pose, 0.9, 16, 0.17);
@@ -194,9 +199,8 @@ TEST(GraphLocalizer, ALowScoreWithoutContradictionIsLostAfterTheUnexplainedTimeo
   config.lost_timeout_unexplained = 3.0;
   GraphLocalizer loc(world().frozen, config);
   const Pose2 pose(3.0, 2.5, 0.3);
-  loc.setPose(pose, false);
   double t = 0.0;
-  standAt(loc, pose, &t);
+  startAt(loc, pose, &t);
   ASSERT_EQ(loc.state(), LocalizerState::kTracking);
   // Boxed in: every beam ends on furniture.
   const std::vector<ogm2pgbm::Disc> furniture = ringOfDiscs(pose, 0.7, 40, 0.1);
@@ -217,9 +221,8 @@ TEST(GraphLocalizer, AnOdometryJumpPutsTheScanBehindWallsAndReadsAsLost) {
   LocalizerConfig config;
   GraphLocalizer loc(world().frozen, config);
   const Pose2 pose(4.0, 3.0, 0.3);
-  loc.setPose(pose, false);
   double t = 0.0;
-  standAt(loc, pose, &t);
+  startAt(loc, pose, &t);
   ASSERT_EQ(loc.state(), LocalizerState::kTracking);
   double max_violation = 0.0, lost_at = -1.0;
   for (int i = 0; i < 60 && lost_at < 0.0; ++i, t += 0.1) {
@@ -243,9 +246,8 @@ TEST(GraphLocalizer, AScanThatStaysBehindWallsIsLostWhateverTheScore) {
     config.lost_violation = lost_violation;
     GraphLocalizer loc(world().frozen, config);
     const Pose2 pose(4.0, 3.0, 0.3);
-    loc.setPose(pose, false);
     double t = 0.0;
-    standAt(loc, pose, &t);
+    startAt(loc, pose, &t);
     EXPECT_EQ(loc.state(), LocalizerState::kTracking);
     *lost_at = -1.0;
     for (int i = 0; i < 200; ++i, t += 0.1) {

@@ -84,6 +84,7 @@ int main(int argc, char** argv) {
     } else return usage(("unknown argument " + a).c_str());
   }
   if (bag_path.empty() || pbstream_path.empty()) return usage("--bag and --pbstream are required");
+  if (global && !handoffs.empty()) return usage("--global and --handoff exclude each other");
 
   bool bad = false;
   bim_map_server::KeyValueSource source(sets, [&](const std::string& m) {
@@ -133,7 +134,6 @@ int main(int argc, char** argv) {
 
   graph_localizer::ScanPreprocessor preprocessor(config.scan);
   graph_localizer::GraphLocalizer localizer(map, config);
-  if (global && !handoffs.empty()) return usage("--global and --handoff exclude each other");
   if (global) localizer.startGlobalLocalization();
   else if (handoffs.empty()) localizer.setPose(toPose2(rec.truth.at(t0)), true);
   size_t next_handoff = 0;
@@ -168,9 +168,9 @@ int main(int argc, char** argv) {
     // localization when the graph localizer is lost (the system rostests cover that).
     for (; next_handoff < handoffs.size() && handoffs[next_handoff].first <= t - t0; ++next_handoff) {
       if (first_tracking >= 0.0) continue;
-      localizer.setPose(handoffs[next_handoff].second, true, /*trusted=*/false);
-      if (csv) csv << (t - t0) << ",handoff," << handoffs[next_handoff].second.x << ',' << handoffs[next_handoff].second.y
-                   << ',' << handoffs[next_handoff].second.yaw << ",,,,,,,,,,handoff\n";
+      const Pose2& h = handoffs[next_handoff].second;
+      localizer.setPose(h, true, /*trusted=*/false);
+      if (csv) csv << (t - t0) << ",handoff," << h.x << ',' << h.y << ',' << h.yaw << ",,,,,,,,,,handoff\n";
     }
     const graph_localizer::LocalizerUpdate u = localizer.addScan(t, points, toPose2(odom));
     const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - c0).count();
