@@ -47,6 +47,11 @@ LocalizerConfig readLocalizerConfig(const bim_map_server::ParameterSource& p) {
   get(p, "use_local_submap", &c.use_local_submap);
   get(p, "local_submap_weight", &c.local_submap_weight);
   get(p, "local_submap_num_range_data", &c.local_submap.num_range_data);
+  get(p, "distance_upsampling", &c.grid.distance_upsampling);
+  get(p, "plateau_factor", &c.grid.plateau_factor);
+  get(p, "local_submap_rebuild_every", &c.local_submap.rebuild_every);
+  get(p, "local_submap_max_range", &c.local_submap.max_range);
+  get(p, "local_submap_max_points", &c.local_submap.max_points);
   get(p, "match_fused_submaps", &c.match_fused_submaps);
   get(p, "max_submaps_to_match", &c.max_submaps_to_match);
   get(p, "motion_filter_max_time_seconds", &c.motion_filter_max_time_seconds);

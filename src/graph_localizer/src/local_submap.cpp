@@ -41,7 +41,9 @@ void LocalSubmap::rebuild() {
   ogm2pgbm::Submap submap;
   submap.grid = builder.finish();
   if (submap.grid.empty()) return;
-  grid_ = MatchingGrid::fromSubmap(submap, grid_options_);
+  MatchingGridOptions o = grid_options_;
+  o.distance_upsampling = options_.distance_upsampling;
+  grid_ = MatchingGrid::fromSubmap(submap, o);
 }
 
 }  // namespace graph_localizer

@@ -28,11 +28,11 @@ MatchingGrid::MatchingGrid(int width, int height, double resolution, const Eigen
       free_cells += f;
     }
   const size_t n_cells = static_cast<size_t>(width) * height;
-  const float far = static_cast<float>(width + height);
-  auto distances = [&](const cv::Mat1b& from, bool any_zero) {
+  // Distance [cells of `from`] to its nearest zero cell; "far" when it has none.
+  auto distances = [](const cv::Mat1b& from, bool any_zero) {
     cv::Mat1f d;
     if (any_zero) cv::distanceTransform(from, d, cv::DIST_L2, cv::DIST_MASK_PRECISE);
-    else d = cv::Mat1f(height, width, far);
+    else d = cv::Mat1f(from.rows, from.cols, static_cast<float>(from.rows + from.cols));
     return d;
   };
   const cv::Mat1f to_boundary = distances(free, free_cells < n_cells);  // from free cells to not-free
@@ -41,7 +41,6 @@ MatchingGrid::MatchingGrid(int width, int height, double resolution, const Eigen
 
   const double t = options.truncation;
   const double inv2s2 = 1.0 / (2.0 * options.likelihood_sigma * options.likelihood_sigma);
-  distance_.resize(n_cells);
   wall_distance_.resize(n_cells);
   beyond_depth_.resize(n_cells);
   likelihood_.resize(n_cells);
@@ -49,7 +48,6 @@ MatchingGrid::MatchingGrid(int width, int height, double resolution, const Eigen
     for (int x = 0; x < width; ++x) {
       const size_t i = static_cast<size_t>(y) * width + x;
       const double d = free(y, x) ? (to_boundary(y, x) - 0.5) * resolution : -(to_free(y, x) - 0.5) * resolution;
-      distance_[i] = t * std::tanh(d / t);
       beyond_depth_[i] = static_cast<float>(std::max(0.0, -d));
       const double dw = not_wall(y, x) ? std::max(0.0, (to_wall(y, x) - 0.5) * resolution) : 0.0;
       wall_distance_[i] = static_cast<float>(dw);
@@ -81,7 +79,28 @@ MatchingGrid::MatchingGrid(int width, int height, double resolution, const Eigen
         wall_coherence_[i] = static_cast<float>(a + b > 1e-9 ? std::sqrt((a - b) * (a - b) + 4.0 * c * c) / (a + b) : 0.0);
       }
   }
-  grid2d_.reset(new ceres::Grid2D<double, 1>(distance_.data(), 0, height, 0, width));
+  // The signed distance for Ceres, on the finer lattice (the masks upsampled cell by cell).
+  const int k = std::max(1, options.distance_upsampling);
+  sd_resolution_ = resolution / k;
+  sd_width_ = width * k;
+  sd_height_ = height * k;
+  cv::Mat1b fine_free = free, fine_not_free = not_free;
+  cv::Mat1f fine_to_boundary = to_boundary, fine_to_free = to_free;
+  if (k > 1) {
+    cv::resize(free, fine_free, cv::Size(sd_width_, sd_height_), 0, 0, cv::INTER_NEAREST);
+    cv::resize(not_free, fine_not_free, cv::Size(sd_width_, sd_height_), 0, 0, cv::INTER_NEAREST);
+    fine_to_boundary = distances(fine_free, free_cells < n_cells);
+    fine_to_free = distances(fine_not_free, free_cells > 0);
+  }
+  distance_.resize(static_cast<size_t>(sd_width_) * sd_height_);
+  for (int y = 0; y < sd_height_; ++y)
+    for (int x = 0; x < sd_width_; ++x) {
+      const double d = fine_free(y, x) ? (fine_to_boundary(y, x) - 0.5) * sd_resolution_
+                                       : -(fine_to_free(y, x) - 0.5) * sd_resolution_;
+      const bool flat = options.plateau_factor > 0.0 && std::abs(d) > options.plateau_factor * t;
+      distance_[static_cast<size_t>(y) * sd_width_ + x] = flat ? std::copysign(t, d) : t * std::tanh(d / t);
+    }
+  grid2d_.reset(new ceres::Grid2D<double, 1>(distance_.data(), 0, sd_height_, 0, sd_width_));
   interpolator_.reset(new ceres::BiCubicInterpolator<ceres::Grid2D<double, 1>>(*grid2d_));
 
   world_min_ = Eigen::Vector2d::Constant(1e300);
@@ -126,9 +145,9 @@ bool MatchingGrid::containsWorld(const Eigen::Vector2d& p) const {
 
 double MatchingGrid::signedDistanceAt(const Eigen::Vector2d& world) const {
   const Eigen::Vector2d g = world_to_grid_ * world - origin_;
-  const int x = std::clamp(static_cast<int>(std::floor(g.x() / resolution_)), 0, width_ - 1);
-  const int y = std::clamp(static_cast<int>(std::floor(g.y() / resolution_)), 0, height_ - 1);
-  return distance_[static_cast<size_t>(y) * width_ + x];
+  const int x = std::clamp(static_cast<int>(std::floor(g.x() / sd_resolution_)), 0, sd_width_ - 1);
+  const int y = std::clamp(static_cast<int>(std::floor(g.y() / sd_resolution_)), 0, sd_height_ - 1);
+  return distance_[static_cast<size_t>(y) * sd_width_ + x];
 }
 
 double MatchingGrid::wallDistanceAt(const Eigen::Vector2d& world) const {

@@ -55,6 +55,28 @@ TEST(MatchingGrid, DepthBeyondTheFreeSpaceGrowsIntoAndPastTheWalls) {
   EXPECT_GT(g.depthBeyondFreeAt(Eigen::Vector2d(-5.0, 2.0)), 1.0);
 }
 
+TEST(CeresScanMatcher, AWallSeenInsideAThickMapWallDoesNotPullOntoItsFarFace) {
+  // A 25 cm thick map wall (x 0.8-1.05) between two rooms; the world's wall stands 15 cm back from its near face
+  // (a partition built off its BIM position): the scan's points lie 10 cm from the far face. They must not pull
+  // the pose (prior at the truth, start 2 cm off towards the far face) onto that face, 10 cm off.
+  bim_map_server::OccupancyMap m(40, 20, 0.05, 0.0, 0.0, bim_map_server::kFree);
+  for (int y = 0; y < 20; ++y)
+    for (int x = 16; x < 21; ++x) m.at(x, y) = bim_map_server::kOccupied;
+  std::vector<Eigen::Vector2d> points;
+  for (double y = 0.2; y <= 0.8; y += 0.02) points.emplace_back(0.95, y);
+  const Pose2 truth(0.0, 0.0, 0.0), start(0.02, 0.0, 0.0);
+  auto matched_x = [&](const MatchingGridOptions& o) {
+    const auto grid = MatchingGrid::fromOccupancyMap(m, o);
+    return CeresScanMatcher().match(truth, start, points, {{grid.get(), 1.0}}).pose.x;
+  };
+  EXPECT_LT(std::abs(matched_x(MatchingGridOptions())), 0.021);
+  // The plain tanh on the map's 5 cm cells: bicubic interpolation lets the far face reach the points.
+  MatchingGridOptions plain;
+  plain.distance_upsampling = 1;
+  plain.plateau_factor = 0.0;
+  EXPECT_GT(matched_x(plain), 0.06);
+}
+
 TEST(ScanLines, FindTheWallsOfARoomWithTheirDirections) {
   // Every wall of the test building runs along x or y: at heading 0.4 each line's direction in the map frame
   // must be 0 or 90 degrees, within the std its fit claims (plus the 2 cm range noise's share).

@@ -17,6 +17,7 @@ struct LocalSubmapOptions {
   double resolution = 0.05;      // m
   double max_range = 6.0;        // m; farther returns are left out of the local submap
   int max_points = 150;          // per scan, evenly thinned
+  int distance_upsampling = 1;   // its own (MatchingGridOptions'): rebuilt every few scans, kept cheap
 };
 
 class LocalSubmap {

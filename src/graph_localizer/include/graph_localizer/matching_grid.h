@@ -15,14 +15,22 @@
 namespace graph_localizer {
 
 struct MatchingGridOptions {
-  // Signed distances saturate smoothly (d' = t·tanh(d/t)) at this truncation [m]: scan points farther from
-  // any wall (furniture, people, clutter not in the BIM) stop pulling on the pose.
+  // Signed distances saturate (d' = t·tanh(d/t), flat beyond plateau_factor truncations) at this truncation [m]: scan
+  // points farther from any wall (furniture, people, clutter not in the BIM) stop pulling on the pose.
   double truncation = 0.03;  // bench S2/S3: 0.15 let furniture and shifted walls pull the pose (0.08: 6.1 cm, 0.05: 4.9 cm in S2-2; 0.03 with wall directions, see README)
   // Width [m] of the hit likelihood exp(-d²/2σ²) used to score a pose (and by branch and bound).
   double likelihood_sigma = 0.05;
   // Wall directions (wallDirectionAt) are computed only where the lines are matched: the frozen map's merged
   // grid (two floats per cell; the local submap, rebuilt every few scans, does without).
   bool wall_directions = false;
+  // The signed distance Ceres matches against is stored on a lattice this many times finer than the map's
+  // cells, and is exactly ±truncation farther than plateau_factor x truncation from the free space's boundary.
+  // Bicubic interpolation reaches two lattice cells: on the map's 5 cm cells a scan point 10 cm inside a thick
+  // wall still felt the wall's far face, and a partition built 12.5 cm off its BIM position (bench S2's office)
+  // drew the pose onto that far face, 10 cm off. Bench (16 runs, 3 seeds): S2 mean 4.07 -> 3.03 cm, S3 3.64 ->
+  // 2.98 cm (README). 1 and 0: the plain tanh on the map's cells.
+  int distance_upsampling = 2;
+  double plateau_factor = 1.0;
   // Cells with occupancy probability above this are walls.
   double occupied_probability = 0.5;
 };
@@ -47,8 +55,8 @@ class MatchingGrid {
   // Truncated signed distance [m] at a point of the grid frame. Templated for Ceres' Jets.
   template <typename T>
   T signedDistance(const T& gx, const T& gy) const {
-    const T col = (gx - origin_.x()) / resolution_ - 0.5;
-    const T row = (gy - origin_.y()) / resolution_ - 0.5;
+    const T col = (gx - origin_.x()) / sd_resolution_ - 0.5;
+    const T row = (gy - origin_.y()) / sd_resolution_ - 0.5;
     T value;
     interpolator_->Evaluate(row, col, &value);
     return value;
@@ -94,7 +102,9 @@ class MatchingGrid {
   double resolution_;
   Eigen::Vector2d origin_;
   Pose2 grid_to_world_, world_to_grid_;
-  std::vector<double> distance_;   // truncated signed distance per cell [m]
+  std::vector<double> distance_;   // truncated signed distance per cell of the distance lattice [m]
+  double sd_resolution_ = 0.0;     // the distance lattice: distance_upsampling times finer than the cells
+  int sd_width_ = 0, sd_height_ = 0;
   std::vector<float> wall_distance_;  // distance to the nearest wall cell [m]
   std::vector<float> beyond_depth_;   // distance of a not-free cell to the free space [m], 0 in free cells
   std::vector<float> likelihood_;
