@@ -41,6 +41,9 @@ lost_min_contradicting_nodes: 3
 lost_timeout_unexplained: 10.0  # ... or stays low this long
 lost_violation: 0.15            # lost whatever the score: average share of the scan behind walls (0 = off)
 lost_violation_time_constant: 3.0
+lost_line_agreement: 0.15       # lost whatever the score: share of the scan's lines on map walls that run along them (0 = off)
+lost_line_time_constant: 4.0
+lost_line_min_near_walls: 1.0   # lines per node; fewer are not judged
 initial_search_timeout: 1.0    # s: a given pose whose search finds nothing is taken as is (odometry-propagated)
 relocalization_margin: 0.25    # a relocalization candidate must score this much more than the tracked pose
 max_violation_fraction: 0.1    # ... and have less than this share of its scan behind walls (clutter only shortens beams)

@@ -107,6 +107,7 @@ ScanMatch CeresScanMatcher::match(const Pose2& prior, const Pose2& initial, cons
       if (!grid.wallDirectionAlong(c - half, c + half, &wall, &coherence)) continue;
       if (coherence < options_.line_min_coherence) continue;
       if (grid.wallDistanceAt(c) > options_.line_max_wall_distance) continue;
+      ++out.lines_near_walls;
       if (std::abs(normalizeLineAngle(initial.yaw + l.direction - wall)) > options_.line_max_angle) continue;
       const double sigma = std::hypot(l.direction_sigma, options_.line_direction_sigma_floor);
       problem.AddResidualBlock(new ceres::AutoDiffCostFunction<LineDirectionCost, 1, 3>(

@@ -68,6 +68,9 @@ LocalizerConfig readLocalizerConfig(const bim_map_server::ParameterSource& p) {
   get(p, "lost_timeout_unexplained", &c.lost_timeout_unexplained);
   get(p, "lost_violation", &c.lost_violation);
   get(p, "lost_violation_time_constant", &c.lost_violation_time_constant);
+  get(p, "lost_line_agreement", &c.lost_line_agreement);
+  get(p, "lost_line_time_constant", &c.lost_line_time_constant);
+  get(p, "lost_line_min_near_walls", &c.lost_line_min_near_walls);
   get(p, "handoff_max_violation_fraction", &c.handoff_max_violation_fraction);
   get(p, "relocalization_margin", &c.relocalization_margin);
   get(p, "initial_search_timeout", &c.initial_search_timeout);

@@ -43,6 +43,7 @@ void GraphLocalizer::startGlobalLocalization() {
 void GraphLocalizer::resetMonitor() {
   below_since_ = lost_since_ = -1.0;
   violation_ = SlowAverage();
+  lines_near_ = lines_used_ = SlowAverage();
   lost_by_violation_ = false;
   contradicting_nodes_ = 0;
 }
@@ -259,6 +260,8 @@ LocalizerUpdate GraphLocalizer::addScan(double stamp, const std::vector<Eigen::V
   u.new_node = true;
   u.score = trackingScore(now.pose, points);
   u.violation = violationFraction(now.pose, points);
+  u.lines_near_walls = m.lines_near_walls;
+  u.lines_used = m.lines_used;
 
   // Tracking monitor: the score is judged against what is typical here (clutter lowers it everywhere), with
   // an absolute floor.
@@ -274,24 +277,30 @@ LocalizerUpdate GraphLocalizer::addScan(double stamp, const std::vector<Eigen::V
     below_since_ = -1.0;
   }
   violation_.add(stamp, u.violation, config_.lost_violation_time_constant);
+  lines_near_.add(stamp, u.lines_near_walls, config_.lost_line_time_constant);
+  lines_used_.add(stamp, u.lines_used, config_.lost_line_time_constant);
+  const bool judged_by_lines = lines_near_.value >= std::max(1e-9, config_.lost_line_min_near_walls);
+  u.line_agreement = judged_by_lines ? lines_used_.value / lines_near_.value : 1.0;
+  const bool lines_disagree = config_.lost_line_agreement > 0.0 && u.line_agreement < config_.lost_line_agreement;
   // Lost: a low score that the scan contradicts (points behind walls), or that lasts unexplained; or a scan
-  // that stays behind walls whatever the score.
+  // that stays behind walls, or whose lines cross the walls, whatever the score.
   const bool contradicted = contradicting_nodes_ >= config_.lost_min_contradicting_nodes;
   const bool low = below_since_ >= 0.0 && stamp - below_since_ > config_.lost_timeout &&
                    (contradicted || stamp - below_since_ > config_.lost_timeout_unexplained);
-  const bool violated = config_.lost_violation > 0.0 && violation_.value >= config_.lost_violation;
+  const bool violated = (config_.lost_violation > 0.0 && violation_.value >= config_.lost_violation) || lines_disagree;
   if (state_ == LocalizerState::kTracking && (low || violated)) {
     state_ = LocalizerState::kLost;
     lost_since_ = stamp;
     lost_by_violation_ = !low;
     u.event = "lost";
   } else if (state_ == LocalizerState::kLost) {
-    const bool clean = !lost_by_violation_ || violation_.value < config_.lost_min_violation;
+    const bool clean = !lost_by_violation_ || (violation_.value < config_.lost_min_violation && !lines_disagree);
     if (below_since_ < 0.0 && !contradicted_now && clean) {
       state_ = LocalizerState::kTracking;
       u.event = "recovered";
     } else if (stamp - last_search_stamp_ >= config_.relocalization_period &&
-               (u.violation >= config_.max_violation_fraction || stamp - lost_since_ > config_.lost_global_after)) {
+               (u.violation >= config_.max_violation_fraction || lines_disagree ||
+                stamp - lost_since_ > config_.lost_global_after)) {
       // Search around the last pose first, the whole map once lost for long. While the tracked pose stays
       // physically possible (hardly any of the scan behind a wall: the map is just hidden, e.g. by furniture
       // in a room whose walls moved), only the whole-map search after lost_global_after may move it: a local

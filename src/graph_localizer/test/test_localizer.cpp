@@ -235,20 +235,23 @@ TEST(GraphLocalizer, AnOdometryJumpPutsTheScanBehindWallsAndReadsAsLost) {
   EXPECT_LT(lost_at, config.lost_timeout + 1.5);
 }
 
-TEST(GraphLocalizer, AScanThatStaysBehindWallsIsLostWhateverTheScore) {
-  // The odometry jump again, with a score that never reads as low (a look-alike pose in clutter keeps a
-  // typical score): only the share of the scan behind walls, its average reaching lost_violation, says lost
-  // (within a few of the average's time constants). Back on the truth by the local search, it tracks again.
-  auto run = [](double lost_violation, double* lost_at, Pose2* last) {
+TEST(GraphLocalizer, AScanThatStaysBehindWallsOrCrossesThemIsLostWhateverTheScore) {
+  // The odometry jump again (0.5 m, 14 deg), with a score that never reads as low (a look-alike pose in clutter
+  // keeps a typical score): only the share of the scan behind walls (its average reaching lost_violation) or
+  // the scan lines crossing the map's walls (their agreement falling below lost_line_agreement) say lost,
+  // within a few of the averages' time constants. Back on the truth by the local search, it tracks again.
+  auto run = [](double lost_violation, double lost_line_agreement, double* lost_at, Pose2* last) {
     LocalizerConfig config;
     config.lost_score = 0.0;
     config.lost_score_relative = 0.0;
     config.lost_violation = lost_violation;
+    config.lost_line_agreement = lost_line_agreement;
     GraphLocalizer loc(world().frozen, config);
     const Pose2 pose(4.0, 3.0, 0.3);
     double t = 0.0;
     startAt(loc, pose, &t);
     EXPECT_EQ(loc.state(), LocalizerState::kTracking);
+    EXPECT_GT(loc.last().line_agreement, 0.8);
     *lost_at = -1.0;
     for (int i = 0; i < 200; ++i, t += 0.1) {
       const LocalizerUpdate u = loc.addScan(t, test::scanAt(world().caster, pose), Pose2(0.4, -0.3, 0.25));
@@ -258,14 +261,19 @@ TEST(GraphLocalizer, AScanThatStaysBehindWallsIsLostWhateverTheScore) {
     }
     return loc.state();
   };
+  const LocalizerConfig defaults;
   double lost_at = -1.0;
   Pose2 last;
-  EXPECT_EQ(run(0.0, &lost_at, &last), LocalizerState::kTracking);
-  EXPECT_LT(lost_at, 0.0) << "lost without the violation rule at " << lost_at;
+  EXPECT_EQ(run(0.0, 0.0, &lost_at, &last), LocalizerState::kTracking);
+  EXPECT_LT(lost_at, 0.0) << "lost without the violation and line rules at " << lost_at;
   EXPECT_GT(last.distanceTo(Pose2(4.0, 3.0, 0.3)), 0.2);  // following the jumped odometry
-  EXPECT_EQ(run(LocalizerConfig().lost_violation, &lost_at, &last), LocalizerState::kTracking);
-  ASSERT_GE(lost_at, 0.0) << "never reported lost";
-  EXPECT_LT(lost_at, 3.0 * LocalizerConfig().lost_violation_time_constant);
+  EXPECT_EQ(run(defaults.lost_violation, 0.0, &lost_at, &last), LocalizerState::kTracking);
+  ASSERT_GE(lost_at, 0.0) << "never reported lost by the violation";
+  EXPECT_LT(lost_at, 3.0 * defaults.lost_violation_time_constant);
+  EXPECT_LT(last.distanceTo(Pose2(4.0, 3.0, 0.3)), 0.05);
+  EXPECT_EQ(run(0.0, defaults.lost_line_agreement, &lost_at, &last), LocalizerState::kTracking);
+  ASSERT_GE(lost_at, 0.0) << "never reported lost by the lines";
+  EXPECT_LT(lost_at, 3.0 * defaults.lost_line_time_constant);
   EXPECT_LT(last.distanceTo(Pose2(4.0, 3.0, 0.3)), 0.05);
 }
 

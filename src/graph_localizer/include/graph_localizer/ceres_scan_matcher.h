@@ -47,6 +47,7 @@ struct ScanMatch {
   int iterations = 0;
   bool converged = false;
   int lines_used = 0;  // scan lines that added a heading residual
+  int lines_near_walls = 0;  // scan lines on a clear map wall (used if their direction also agrees)
 };
 
 class CeresScanMatcher {

@@ -39,6 +39,8 @@ struct LocalizerUpdate {
   Eigen::Matrix3d covariance = Eigen::Matrix3d::Identity();
   double score = 0.0;       // tracking score of the last node, 0..1
   double violation = 0.0;   // share of the last node's scan points beyond the map's walls, 0..1
+  int lines_near_walls = 0, lines_used = 0;  // of the last node's match (ScanMatch)
+  double line_agreement = 1.0;  // slow average of lines_used over that of lines_near_walls (1 without lines)
   std::string event;        // "initialized", "lost", "relocalized", ... (empty if nothing happened)
 };
 
@@ -102,7 +104,8 @@ class GraphLocalizer {
   int contradicting_nodes_ = 0;  // nodes since below_since_ with lost_min_violation of their scan behind walls
   double lost_since_ = -1.0;
   SlowAverage violation_;          // of the violation share (lost_violation_time_constant)
-  bool lost_by_violation_ = false;
+  SlowAverage lines_near_, lines_used_;  // lines per node on the map's walls, and along them (lost_line_time_constant)
+  bool lost_by_violation_ = false;  // by the violation or the line agreement: back needs both clean
   SlowAverage typical_;          // of the score while tracking well (typical_score_time_constant)
   LocalizerUpdate last_;
 

@@ -66,6 +66,16 @@ struct LocalizerConfig {
   // Cartographer map of OGM_empty, whose SLAM drift puts rooms 0.3 m off the building, at 0.10. 0 = off.
   double lost_violation = 0.15;
   double lost_violation_time_constant = 3.0;     // s
+  // Whatever the score, too: where the scan has straight pieces on the map's walls (on average at least
+  // lost_line_min_near_walls per node), hardly any of them running along those walls (the slow average of the
+  // used lines over that of the lines near walls, time constant lost_line_time_constant, below
+  // lost_line_agreement) is lost; back to tracking then needs the agreement again. A wrong hand-off in clutter
+  // (bench S3, GMCL's first hand-off 5 m and 66 deg off, or 0.2 m and 12 deg off) keeps a typical score and
+  // little of its scan behind walls, but its lines cross the walls: agreement 0.00-0.08 (median), at the true
+  // pose 0.67-0.96 (median) and never below 0.25 on the bench's runs. 0 = off.
+  double lost_line_agreement = 0.15;
+  double lost_line_time_constant = 4.0;          // s
+  double lost_line_min_near_walls = 1.0;         // lines per node
   // A relocalization candidate (while lost) must score at least the lost threshold and this much more than
   // the tracked pose, and have less than max_violation_fraction of its scan behind the map's walls (further
   // than violation_distance behind the free space's boundary): furniture, clutter and people only shorten

@@ -129,7 +129,7 @@ int main(int argc, char** argv) {
       std::fprintf(stderr, "graph_localizer_replay: cannot write %s\n", csv_path.c_str());
       return 1;
     }
-    csv << "t,state,x,y,yaw,true_x,true_y,true_yaw,err_trans_m,err_rot_deg,score,violation,processing_ms,new_node,event\n";
+    csv << "t,state,x,y,yaw,true_x,true_y,true_yaw,err_trans_m,err_rot_deg,score,violation,processing_ms,new_node,event,lines_near_walls,lines_used\n";
   }
 
   graph_localizer::ScanPreprocessor preprocessor(config.scan);
@@ -198,7 +198,7 @@ int main(int argc, char** argv) {
     if (csv)
       csv << t - t0 << ',' << graph_localizer::toString(u.state) << ',' << u.pose.x << ',' << u.pose.y << ','
           << u.pose.yaw << ',' << truth.x << ',' << truth.y << ',' << truth.yaw << ',' << et << ',' << er << ',' << u.score << ',' << u.violation << ',' << ms << ','
-          << u.new_node << ',' << u.event << '\n';
+          << u.new_node << ',' << u.event << ',' << u.lines_near_walls << ',' << u.lines_used << '\n';
   }
   const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
   if (err_t.empty()) {
