@@ -1,6 +1,7 @@
 #include "graph_localizer/graph_localizer.h"
 
 #include <cmath>
+#include <cstdio>
 
 namespace graph_localizer {
 
@@ -279,7 +280,9 @@ LocalizerUpdate GraphLocalizer::addScan(double stamp, const std::vector<Eigen::V
   violation_.add(stamp, u.violation, config_.lost_violation_time_constant);
   lines_near_.add(stamp, u.lines_near_walls, config_.lost_line_time_constant);
   lines_used_.add(stamp, u.lines_used, config_.lost_line_time_constant);
-  const bool judged_by_lines = lines_near_.value >= std::max(1e-9, config_.lost_line_min_near_walls);
+  // Judged once the averages span half a time constant (the first node alone would decide otherwise).
+  const bool judged_by_lines = lines_near_.value >= std::max(1e-9, config_.lost_line_min_near_walls) &&
+                               stamp - lines_near_.first >= 0.5 * config_.lost_line_time_constant;
   u.line_agreement = judged_by_lines ? lines_used_.value / lines_near_.value : 1.0;
   const bool lines_disagree = config_.lost_line_agreement > 0.0 && u.line_agreement < config_.lost_line_agreement;
   // Lost: a low score that the scan contradicts (points behind walls), or that lasts unexplained; or a scan
@@ -293,6 +296,16 @@ LocalizerUpdate GraphLocalizer::addScan(double stamp, const std::vector<Eigen::V
     lost_since_ = stamp;
     lost_by_violation_ = !low;
     u.event = "lost";
+    char why[160];
+    if (low)
+      std::snprintf(why, sizeof(why), "score %.2f below %.2f for %.1f s%s", u.score, threshold, stamp - below_since_,
+                    contradicted ? ", scan behind the map's walls" : "");
+    else if (lines_disagree)
+      std::snprintf(why, sizeof(why), "the scan's lines cross the map's walls (agreement %.2f < %.2f)", u.line_agreement,
+                    config_.lost_line_agreement);
+    else
+      std::snprintf(why, sizeof(why), "%.0f %% of the scan behind the map's walls (average)", 100.0 * violation_.value);
+    u.detail = why;
   } else if (state_ == LocalizerState::kLost) {
     const bool clean = !lost_by_violation_ || (violation_.value < config_.lost_min_violation && !lines_disagree);
     if (below_since_ < 0.0 && !contradicted_now && clean) {

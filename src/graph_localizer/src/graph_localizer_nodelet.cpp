@@ -322,7 +322,7 @@ class GraphLocalizerNodelet : public nodelet::Nodelet {
     if (u.new_node || u.state != LocalizerState::kTracking) timing_pub_.publish(timing);
     if (u.state != last_published_state_ || publishing_tf_ != last_published_tf_ ||
         (stamp - last_status_stamp_).toSec() > 0.5)
-      publishStatus(stamp, u.event);
+      publishStatus(stamp, u.detail.empty() ? u.event : u.event + ": " + u.detail);
     if ((stamp - last_markers_stamp_).toSec() > 0.5) {
       markers_pub_.publish(windowMarkers(*localizer_, map_frame_, stamp, statusText(u)));
       path_pub_.publish(path_);

@@ -240,7 +240,8 @@ TEST(GraphLocalizer, AScanThatStaysBehindWallsOrCrossesThemIsLostWhateverTheScor
   // keeps a typical score): only the share of the scan behind walls (its average reaching lost_violation) or
   // the scan lines crossing the map's walls (their agreement falling below lost_line_agreement) say lost,
   // within a few of the averages' time constants. Back on the truth by the local search, it tracks again.
-  auto run = [](double lost_violation, double lost_line_agreement, double* lost_at, Pose2* last) {
+  std::string why;  // the lost event's detail
+  auto run = [&why](double lost_violation, double lost_line_agreement, double* lost_at, Pose2* last) {
     LocalizerConfig config;
     config.lost_score = 0.0;
     config.lost_score_relative = 0.0;
@@ -255,7 +256,7 @@ TEST(GraphLocalizer, AScanThatStaysBehindWallsOrCrossesThemIsLostWhateverTheScor
     *lost_at = -1.0;
     for (int i = 0; i < 200; ++i, t += 0.1) {
       const LocalizerUpdate u = loc.addScan(t, test::scanAt(world().caster, pose), Pose2(0.4, -0.3, 0.25));
-      if (loc.state() == LocalizerState::kLost && *lost_at < 0.0) *lost_at = t - 4.0;
+      if (loc.state() == LocalizerState::kLost && *lost_at < 0.0) *lost_at = t - 4.0, why = u.detail;
       *last = u.pose;
       if (*lost_at >= 0.0 && loc.state() == LocalizerState::kTracking) return loc.state();
     }
@@ -269,10 +270,12 @@ TEST(GraphLocalizer, AScanThatStaysBehindWallsOrCrossesThemIsLostWhateverTheScor
   EXPECT_GT(last.distanceTo(Pose2(4.0, 3.0, 0.3)), 0.2);  // following the jumped odometry
   EXPECT_EQ(run(defaults.lost_violation, 0.0, &lost_at, &last), LocalizerState::kTracking);
   ASSERT_GE(lost_at, 0.0) << "never reported lost by the violation";
+  EXPECT_NE(why.find("behind the map's walls (average)"), std::string::npos) << why;
   EXPECT_LT(lost_at, 3.0 * defaults.lost_violation_time_constant);
   EXPECT_LT(last.distanceTo(Pose2(4.0, 3.0, 0.3)), 0.05);
   EXPECT_EQ(run(0.0, defaults.lost_line_agreement, &lost_at, &last), LocalizerState::kTracking);
   ASSERT_GE(lost_at, 0.0) << "never reported lost by the lines";
+  EXPECT_NE(why.find("lines cross the map's walls"), std::string::npos) << why;
   EXPECT_LT(lost_at, 3.0 * defaults.lost_line_time_constant);
   EXPECT_LT(last.distanceTo(Pose2(4.0, 3.0, 0.3)), 0.05);
 }

@@ -23,7 +23,9 @@ enum class LocalizerState { kIdle, kInitializing, kTracking, kLost };
 struct SlowAverage {
   double value = 0.0;
   double stamp = -1.0;  // of the last sample, < 0 before the first
+  double first = -1.0;  // of the first sample
   void add(double t, double x, double time_constant) {
+    if (stamp < 0.0) first = t;
     const double a = stamp < 0.0 ? 1.0 : 1.0 - std::exp(-std::max(0.0, t - stamp) / time_constant);
     value += a * (x - value);
     stamp = t;
@@ -42,6 +44,7 @@ struct LocalizerUpdate {
   int lines_near_walls = 0, lines_used = 0;  // of the last node's match (ScanMatch)
   double line_agreement = 1.0;  // slow average of lines_used over that of lines_near_walls (1 without lines)
   std::string event;        // "initialized", "lost", "relocalized", ... (empty if nothing happened)
+  std::string detail;       // why, for "lost": which rule and its figures
 };
 
 class GraphLocalizer {

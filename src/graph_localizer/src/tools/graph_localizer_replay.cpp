@@ -129,7 +129,7 @@ int main(int argc, char** argv) {
       std::fprintf(stderr, "graph_localizer_replay: cannot write %s\n", csv_path.c_str());
       return 1;
     }
-    csv << "t,state,x,y,yaw,true_x,true_y,true_yaw,err_trans_m,err_rot_deg,score,violation,processing_ms,new_node,event,lines_near_walls,lines_used\n";
+    csv << "t,state,x,y,yaw,true_x,true_y,true_yaw,err_trans_m,err_rot_deg,score,violation,processing_ms,new_node,event,lines_near_walls,lines_used,line_agreement\n";
   }
 
   graph_localizer::ScanPreprocessor preprocessor(config.scan);
@@ -176,8 +176,10 @@ int main(int argc, char** argv) {
     const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - c0).count();
     scan_ms.push_back(ms);
     if (u.new_node) node_ms.push_back(ms);
-    if (u.state == graph_localizer::LocalizerState::kLost && previous != graph_localizer::LocalizerState::kLost)
+    if (u.state == graph_localizer::LocalizerState::kLost && previous != graph_localizer::LocalizerState::kLost) {
       ++lost_episodes;
+      std::printf("LOST at %.2f s: %s\n", t - t0, u.detail.c_str());
+    }
     previous = u.state;
     // Errors of every pose (the CSV shows them while lost too); the figures count the tracked ones.
     const double et = u.has_pose ? std::hypot(u.pose.x - truth.x, u.pose.y - truth.y) : NAN;
@@ -198,7 +200,7 @@ int main(int argc, char** argv) {
     if (csv)
       csv << t - t0 << ',' << graph_localizer::toString(u.state) << ',' << u.pose.x << ',' << u.pose.y << ','
           << u.pose.yaw << ',' << truth.x << ',' << truth.y << ',' << truth.yaw << ',' << et << ',' << er << ',' << u.score << ',' << u.violation << ',' << ms << ','
-          << u.new_node << ',' << u.event << ',' << u.lines_near_walls << ',' << u.lines_used << '\n';
+          << u.new_node << ',' << u.event << ',' << u.lines_near_walls << ',' << u.lines_used << ',' << u.line_agreement << '\n';
   }
   const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
   if (err_t.empty()) {
