@@ -52,6 +52,7 @@ LocalizerConfig readLocalizerConfig(const bim_map_server::ParameterSource& p) {
   get(p, "local_submap_rebuild_every", &c.local_submap.rebuild_every);
   get(p, "local_submap_max_range", &c.local_submap.max_range);
   get(p, "local_submap_max_points", &c.local_submap.max_points);
+  get(p, "local_submap_rebuild_lag", &c.local_submap.rebuild_lag);
   get(p, "match_fused_submaps", &c.match_fused_submaps);
   get(p, "max_submaps_to_match", &c.max_submaps_to_match);
   get(p, "motion_filter_max_time_seconds", &c.motion_filter_max_time_seconds);

@@ -4,7 +4,13 @@
 
 namespace graph_localizer {
 
+LocalSubmap::~LocalSubmap() {
+  if (pending_.valid()) pending_.wait();
+}
+
 void LocalSubmap::clear() {
+  if (pending_.valid()) pending_.wait();
+  pending_ = {};
   scans_.clear();
   since_rebuild_ = 0;
   grid_.reset();
@@ -19,14 +25,29 @@ void LocalSubmap::insert(const Pose2& pose, const std::vector<Eigen::Vector2d>& 
   for (size_t k = 0; k < std::min(m, near.size()); ++k) kept.push_back(near[k * near.size() / std::min(m, near.size())]);
   scans_.emplace_back(pose, std::move(kept));
   while (static_cast<int>(scans_.size()) > options_.num_range_data) scans_.pop_front();
-  if (++since_rebuild_ >= options_.rebuild_every && static_cast<int>(scans_.size()) >= options_.rebuild_every) rebuild();
+  if (pending_.valid() && --pending_in_ <= 0) {
+    std::unique_ptr<MatchingGrid> g = pending_.get();
+    if (g) grid_ = std::move(g);
+  }
+  if (++since_rebuild_ >= options_.rebuild_every && static_cast<int>(scans_.size()) >= options_.rebuild_every) {
+    since_rebuild_ = 0;
+    if (options_.rebuild_lag <= 0) {
+      std::unique_ptr<MatchingGrid> g = build(scans_, options_, grid_options_);
+      if (g) grid_ = std::move(g);
+    } else if (!pending_.valid()) {  // (one rebuild at a time: with rebuild_lag >= rebuild_every, every other)
+      pending_ = std::async(std::launch::async, [scans = scans_, o = options_, go = grid_options_] {
+        return build(scans, o, go);
+      });
+      pending_in_ = options_.rebuild_lag;
+    }
+  }
 }
 
-void LocalSubmap::rebuild() {
-  since_rebuild_ = 0;
+std::unique_ptr<MatchingGrid> LocalSubmap::build(const Scans& scans, const LocalSubmapOptions& options,
+                                                 const MatchingGridOptions& grid_options) {
   std::vector<ogm2pgbm::RangeData> data;
-  Eigen::Vector2d lo = scans_.front().first.translation(), hi = lo;
-  for (const auto& [pose, pts] : scans_) {
+  Eigen::Vector2d lo = scans.front().first.translation(), hi = lo;
+  for (const auto& [pose, pts] : scans) {
     ogm2pgbm::RangeData d;
     d.origin = pose.translation();
     for (const auto& p : pts) d.returns.push_back(pose * p);
@@ -36,14 +57,14 @@ void LocalSubmap::rebuild() {
     data.push_back(std::move(d));
   }
   // Cartographer's insertion (hits, and misses along every beam) with its default probabilities.
-  ogm2pgbm::ProbabilityGridBuilder builder(options_.resolution, lo, hi, 0.55, 0.49);
+  ogm2pgbm::ProbabilityGridBuilder builder(options.resolution, lo, hi, 0.55, 0.49);
   for (const auto& d : data) builder.insert(d);
   ogm2pgbm::Submap submap;
   submap.grid = builder.finish();
-  if (submap.grid.empty()) return;
-  MatchingGridOptions o = grid_options_;
-  o.distance_upsampling = options_.distance_upsampling;
-  grid_ = MatchingGrid::fromSubmap(submap, o);
+  if (submap.grid.empty()) return nullptr;
+  MatchingGridOptions o = grid_options;
+  o.distance_upsampling = options.distance_upsampling;
+  return MatchingGrid::fromSubmap(submap, o);
 }
 
 }  // namespace graph_localizer

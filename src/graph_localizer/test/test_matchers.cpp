@@ -3,6 +3,7 @@
 #include "graph_localizer/ceres_scan_matcher.h"
 #include "graph_localizer/fast_correlative_scan_matcher.h"
 #include "graph_localizer/graph_localizer.h"
+#include "graph_localizer/local_submap.h"
 #include "graph_localizer/scan_lines.h"
 #include "graph_localizer/sliding_window.h"
 #include "test_world.h"
@@ -222,6 +223,47 @@ TEST(FastCorrelativeScanMatcher, LocalSearchIsDeterministicAndBounded) {
   // Outside the window it finds nothing as good.
   const CorrelativeMatch far = search.match(truth * Pose2(3.0, 0.0, 0.0), 0.5, 0.1, points, 0.8);
   EXPECT_FALSE(far.found);
+}
+
+TEST(LocalSubmap, RebuildsOnItsWorkerThreadWithTheSameGridALagLater) {
+  // The grid rebuilt on the worker thread is taken rebuild_lag scans after its rebuild started and is the grid
+  // a rebuild in the caller's thread would have made from the same scans: deterministic, whatever the timing.
+  LocalSubmapOptions sync_options;
+  sync_options.num_range_data = 40;
+  sync_options.rebuild_every = 10;
+  sync_options.rebuild_lag = 0;
+  LocalSubmapOptions async_options = sync_options;
+  async_options.rebuild_lag = 4;
+  LocalSubmap sync(sync_options, MatchingGridOptions()), async(async_options, MatchingGridOptions());
+  std::vector<std::pair<Pose2, std::vector<Eigen::Vector2d>>> scans;
+  for (int i = 0; i < 30; ++i) {
+    const Pose2 pose(2.0 + 0.1 * i, 2.0 + 0.02 * i, 0.3 + 0.01 * i);
+    scans.emplace_back(pose, test::scanAt(world().caster, pose));
+  }
+  auto same = [](const MatchingGrid& a, const MatchingGrid& b) {
+    if (a.width() != b.width() || a.height() != b.height()) return false;
+    for (double x = 1.0; x < 6.0; x += 0.13)
+      for (double y = 0.5; y < 5.0; y += 0.11)
+        if (a.signedDistanceAt(Eigen::Vector2d(x, y)) != b.signedDistanceAt(Eigen::Vector2d(x, y))) return false;
+    return true;
+  };
+  for (int i = 0; i < 30; ++i) {
+    const MatchingGrid* before_sync = sync.grid();
+    const MatchingGrid* before_async = async.grid();
+    sync.insert(scans[i].first, scans[i].second);
+    async.insert(scans[i].first, scans[i].second);
+    if ((i + 1) % 10 == 0) EXPECT_NE(sync.grid(), before_sync) << "scan " << i;
+    if (i + 1 < 14) EXPECT_EQ(async.grid(), nullptr) << "scan " << i;
+    if (i + 1 == 14 || i + 1 == 24) {  // 4 scans after the rebuilds at 10 and 20
+      ASSERT_NE(async.grid(), before_async) << "scan " << i;
+      ASSERT_NE(async.grid(), nullptr);
+      // The same grid as the synchronous rebuild from scans 1-10 (11-20), which that one replaced since.
+      LocalSubmap reference(sync_options, MatchingGridOptions());
+      for (int k = 0; k < i + 1 - 4; ++k) reference.insert(scans[k].first, scans[k].second);
+      ASSERT_NE(reference.grid(), nullptr);
+      EXPECT_TRUE(same(*async.grid(), *reference.grid())) << "scan " << i;
+    }
+  }
 }
 
 TEST(SlidingWindow, KeepsItsSize) {

@@ -15,8 +15,8 @@
 namespace graph_localizer {
 
 struct MatchingGridOptions {
-  // Signed distances saturate (d' = t·tanh(d/t), flat beyond plateau_factor truncations) at this truncation [m]: scan
-  // points farther from any wall (furniture, people, clutter not in the BIM) stop pulling on the pose.
+  // Signed distances saturate (d' = t·tanh(d/t), flat beyond plateau_factor truncations) at this truncation
+  // [m]: scan points farther from any wall (furniture, people, clutter not in the BIM) stop pulling on the pose.
   double truncation = 0.03;  // bench S2/S3: 0.15 let furniture and shifted walls pull the pose (0.08: 6.1 cm, 0.05: 4.9 cm in S2-2; 0.03 with wall directions, see README)
   // Width [m] of the hit likelihood exp(-d²/2σ²) used to score a pose (and by branch and bound).
   double likelihood_sigma = 0.05;

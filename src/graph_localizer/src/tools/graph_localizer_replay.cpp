@@ -17,6 +17,9 @@
 #include <string>
 #include <vector>
 
+#include <sys/resource.h>
+#include <time.h>
+
 #include "bim_map_server/parameter_source.h"
 #include "graph_localizer/config_reader.h"
 #include "graph_localizer/graph_localizer.h"
@@ -25,6 +28,14 @@
 #include "ogm2pgbm/statistics.h"
 
 namespace {
+
+// CPU time of the calling thread [ms]: the per-scan figures are the main thread's work (a local submap rebuild
+// on the worker thread is waited for only when the bag is replayed much faster than real time).
+double threadCpuMs() {
+  timespec ts{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+  return 1e3 * ts.tv_sec + 1e-6 * ts.tv_nsec;
+}
 
 using graph_localizer::Pose2;
 using ogm2pgbm::percentile;
@@ -155,7 +166,7 @@ int main(int argc, char** argv) {
     }
     auto mount = rec.mounts.find(msg.header.frame_id);
     const Pose2 laser = mount == rec.mounts.end() ? Pose2() : toPose2(mount->second);
-    const auto c0 = std::chrono::steady_clock::now();
+    const double c0 = threadCpuMs();
     graph_localizer::ScanStats stats;
     const auto points = preprocessor.process(msg.ranges, msg.angle_min, msg.angle_increment, msg.range_min,
                                              msg.range_max, laser, &stats);
@@ -173,7 +184,7 @@ int main(int argc, char** argv) {
       if (csv) csv << (t - t0) << ",handoff," << h.x << ',' << h.y << ',' << h.yaw << ",,,,,,,,,,handoff\n";
     }
     const graph_localizer::LocalizerUpdate u = localizer.addScan(t, points, toPose2(odom));
-    const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - c0).count();
+    const double ms = threadCpuMs() - c0;
     scan_ms.push_back(ms);
     if (u.new_node) node_ms.push_back(ms);
     if (u.state == graph_localizer::LocalizerState::kLost && previous != graph_localizer::LocalizerState::kLost) {
@@ -220,5 +231,11 @@ int main(int argc, char** argv) {
               percentile(scan_ms, 0.5), percentile(scan_ms, 0.99), percentile(scan_ms, 1.0), node_ms.size(),
               percentile(node_ms, 0.5), percentile(node_ms, 0.99), percentile(node_ms, 1.0), wall, duration,
               duration / std::max(wall, 1e-9));
+  rusage usage{};
+  getrusage(RUSAGE_SELF, &usage);
+  const double process_ms = 1e3 * (usage.ru_utime.tv_sec + usage.ru_stime.tv_sec) +
+                            1e-3 * (usage.ru_utime.tv_usec + usage.ru_stime.tv_usec);
+  std::printf("the localizer's worker thread (local submap rebuilds): %.2f s CPU over %.1f s of data (%.1f %% of a core)\n",
+              1e-3 * (process_ms - threadCpuMs()), duration, 0.1 * (process_ms - threadCpuMs()) / std::max(duration, 1e-9));
   return 0;
 }
