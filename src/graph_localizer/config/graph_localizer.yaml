@@ -5,7 +5,7 @@ max_points: 400
 min_range: 0.1
 max_range: 30.0
 truncation: 0.03
-distance_upsampling: 2          # the signed distance for Ceres on cells this many times finer than the map's ...
+distance_resolution: 0.025      # m: the signed distance for Ceres on cells at least this fine (the map's, split) ...
 plateau_factor: 1.0             # ... and exactly flat (±truncation) farther than this many truncations from a wall surface
 occupied_space_weight: 1.0
 translation_weight: 0.1

@@ -47,7 +47,7 @@ LocalizerConfig readLocalizerConfig(const bim_map_server::ParameterSource& p) {
   get(p, "use_local_submap", &c.use_local_submap);
   get(p, "local_submap_weight", &c.local_submap_weight);
   get(p, "local_submap_num_range_data", &c.local_submap.num_range_data);
-  get(p, "distance_upsampling", &c.grid.distance_upsampling);
+  get(p, "distance_resolution", &c.grid.distance_resolution);
   get(p, "plateau_factor", &c.grid.plateau_factor);
   get(p, "local_submap_rebuild_every", &c.local_submap.rebuild_every);
   get(p, "local_submap_max_range", &c.local_submap.max_range);

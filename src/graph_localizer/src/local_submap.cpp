@@ -63,7 +63,7 @@ std::unique_ptr<MatchingGrid> LocalSubmap::build(const Scans& scans, const Local
   submap.grid = builder.finish();
   if (submap.grid.empty()) return nullptr;
   MatchingGridOptions o = grid_options;
-  o.distance_upsampling = options.distance_upsampling;
+  o.distance_resolution = options.distance_resolution;
   return MatchingGrid::fromSubmap(submap, o);
 }
 

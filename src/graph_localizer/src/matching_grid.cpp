@@ -80,7 +80,8 @@ MatchingGrid::MatchingGrid(int width, int height, double resolution, const Eigen
       }
   }
   // The signed distance for Ceres, on the finer lattice (the masks upsampled cell by cell).
-  const int k = std::max(1, options.distance_upsampling);
+  const double target = options.distance_resolution;
+  const int k = target > 0.0 && resolution > target ? static_cast<int>(std::ceil(resolution / target - 1e-6)) : 1;
   sd_resolution_ = resolution / k;
   sd_width_ = width * k;
   sd_height_ = height * k;

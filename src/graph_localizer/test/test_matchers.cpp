@@ -73,9 +73,15 @@ TEST(CeresScanMatcher, AWallSeenInsideAThickMapWallDoesNotPullOntoItsFarFace) {
   EXPECT_LT(std::abs(matched_x(MatchingGridOptions())), 0.021);
   // The plain tanh on the map's 5 cm cells: bicubic interpolation lets the far face reach the points.
   MatchingGridOptions plain;
-  plain.distance_upsampling = 1;
+  plain.distance_resolution = 0.0;
   plain.plateau_factor = 0.0;
   EXPECT_GT(matched_x(plain), 0.06);
+  // The lattice: 5 cm cells split in two, 10 cm in four; 1 cm cells kept (memory on fine maps).
+  EXPECT_DOUBLE_EQ(MatchingGrid::fromOccupancyMap(m, MatchingGridOptions())->distanceResolution(), 0.025);
+  EXPECT_DOUBLE_EQ(MatchingGrid::fromOccupancyMap(bim_map_server::OccupancyMap(8, 4, 0.1, 0.0, 0.0, bim_map_server::kFree),
+                                                  MatchingGridOptions())->distanceResolution(), 0.025);
+  EXPECT_DOUBLE_EQ(MatchingGrid::fromOccupancyMap(bim_map_server::OccupancyMap(80, 40, 0.01, 0.0, 0.0, bim_map_server::kFree),
+                                                  MatchingGridOptions())->distanceResolution(), 0.01);
 }
 
 TEST(ScanLines, FindTheWallsOfARoomWithTheirDirections) {

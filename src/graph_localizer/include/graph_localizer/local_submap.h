@@ -21,7 +21,7 @@ struct LocalSubmapOptions {
   double resolution = 0.05;      // m
   double max_range = 6.0;        // m; farther returns are left out of the local submap
   int max_points = 150;          // per scan, evenly thinned
-  int distance_upsampling = 1;   // its own (MatchingGridOptions'): rebuilt every few scans, kept cheap
+  double distance_resolution = 0.0;  // its own (MatchingGridOptions'): the map's cells, rebuilt often
   // The grid is rebuilt on a worker thread and taken this many scans after its rebuild started (waiting for it
   // if need be: the result depends on the scans only, never on timing); 0 = rebuilt in the caller's thread.
   int rebuild_lag = 10;

@@ -23,13 +23,14 @@ struct MatchingGridOptions {
   // Wall directions (wallDirectionAt) are computed only where the lines are matched: the frozen map's merged
   // grid (two floats per cell; the local submap, rebuilt every few scans, does without).
   bool wall_directions = false;
-  // The signed distance Ceres matches against is stored on a lattice this many times finer than the map's
-  // cells, and is exactly ±truncation farther than plateau_factor x truncation from the free space's boundary.
+  // The signed distance Ceres matches against is stored on a lattice at least distance_resolution [m] fine (the
+  // map's cells split evenly; finer maps keep their cells: memory), and is exactly ±truncation farther than
+  // plateau_factor x truncation from the free space's boundary.
   // Bicubic interpolation reaches two lattice cells: on the map's 5 cm cells a scan point 10 cm inside a thick
   // wall still felt the wall's far face, and a partition built 12.5 cm off its BIM position (bench S2's office)
   // drew the pose onto that far face, 10 cm off. Bench (16 runs, 3 seeds): S2 mean 4.07 -> 3.03 cm, S3 3.64 ->
-  // 2.98 cm (README). 1 and 0: the plain tanh on the map's cells.
-  int distance_upsampling = 2;
+  // 2.98 cm (README). 0 and 0: the plain tanh on the map's cells.
+  double distance_resolution = 0.025;
   double plateau_factor = 1.0;
   // Cells with occupancy probability above this are walls.
   double occupied_probability = 0.5;
@@ -88,6 +89,7 @@ class MatchingGrid {
   int width() const { return width_; }
   int height() const { return height_; }
   double resolution() const { return resolution_; }
+  double distanceResolution() const { return sd_resolution_; }  // of the signed distance's lattice
   const Eigen::Vector2d& origin() const { return origin_; }
   // Likelihood per cell (row-major, width x height) for branch and bound.
   const std::vector<float>& likelihood() const { return likelihood_; }
@@ -103,7 +105,7 @@ class MatchingGrid {
   Eigen::Vector2d origin_;
   Pose2 grid_to_world_, world_to_grid_;
   std::vector<double> distance_;   // truncated signed distance per cell of the distance lattice [m]
-  double sd_resolution_ = 0.0;     // the distance lattice: distance_upsampling times finer than the cells
+  double sd_resolution_ = 0.0;     // the distance lattice: the cells split to distance_resolution
   int sd_width_ = 0, sd_height_ = 0;
   std::vector<float> wall_distance_;  // distance to the nearest wall cell [m]
   std::vector<float> beyond_depth_;   // distance of a not-free cell to the free space [m], 0 in free cells
