@@ -45,7 +45,7 @@ void GraphLocalizer::resetMonitor() {
   below_since_ = lost_since_ = -1.0;
   violation_ = SlowAverage();
   lines_near_ = lines_used_ = SlowAverage();
-  lost_by_violation_ = false;
+  lost_by_contradiction_ = false;
   contradicting_nodes_ = 0;
 }
 
@@ -290,11 +290,11 @@ LocalizerUpdate GraphLocalizer::addScan(double stamp, const std::vector<Eigen::V
   const bool contradicted = contradicting_nodes_ >= config_.lost_min_contradicting_nodes;
   const bool low = below_since_ >= 0.0 && stamp - below_since_ > config_.lost_timeout &&
                    (contradicted || stamp - below_since_ > config_.lost_timeout_unexplained);
-  const bool violated = (config_.lost_violation > 0.0 && violation_.value >= config_.lost_violation) || lines_disagree;
-  if (state_ == LocalizerState::kTracking && (low || violated)) {
+  const bool behind_walls = config_.lost_violation > 0.0 && violation_.value >= config_.lost_violation;
+  if (state_ == LocalizerState::kTracking && (low || behind_walls || lines_disagree)) {
     state_ = LocalizerState::kLost;
     lost_since_ = stamp;
-    lost_by_violation_ = !low;
+    lost_by_contradiction_ = !low;
     u.event = "lost";
     char why[160];
     if (low)
@@ -307,7 +307,7 @@ LocalizerUpdate GraphLocalizer::addScan(double stamp, const std::vector<Eigen::V
       std::snprintf(why, sizeof(why), "%.0f %% of the scan behind the map's walls (average)", 100.0 * violation_.value);
     u.detail = why;
   } else if (state_ == LocalizerState::kLost) {
-    const bool clean = !lost_by_violation_ || (violation_.value < config_.lost_min_violation && !lines_disagree);
+    const bool clean = !lost_by_contradiction_ || (violation_.value < config_.lost_min_violation && !lines_disagree);
     if (below_since_ < 0.0 && !contradicted_now && clean) {
       state_ = LocalizerState::kTracking;
       u.event = "recovered";

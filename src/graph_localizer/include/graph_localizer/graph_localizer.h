@@ -108,7 +108,7 @@ class GraphLocalizer {
   double lost_since_ = -1.0;
   SlowAverage violation_;          // of the violation share (lost_violation_time_constant)
   SlowAverage lines_near_, lines_used_;  // lines per node on the map's walls, and along them (lost_line_time_constant)
-  bool lost_by_violation_ = false;  // by the violation or the line agreement: back needs both clean
+  bool lost_by_contradiction_ = false;  // by the violation or the line agreement: back needs both clean
   SlowAverage typical_;          // of the score while tracking well (typical_score_time_constant)
   LocalizerUpdate last_;
 
