@@ -41,6 +41,7 @@ add_library(graph_localizer_core
   src/fast_correlative_scan_matcher.cpp
   src/scan_preprocessor.cpp
   src/scan_lines.cpp
+  src/scan_to_scan_matcher.cpp
   src/sliding_window.cpp
   src/local_submap.cpp
   src/graph_localizer.cpp

@@ -22,6 +22,16 @@ line_max_deviation: 0.05       # m from the line fitted so far
 line_min_points: 6
 line_min_length: 0.3           # m
 window_size: 60
+scan_to_scan_matches: 2         # scan-to-scan edges per new node (ICP against the nodes 1, stride, ... before it); 0 = off
+scan_to_scan_stride: 8
+scan_to_scan_point_sigma: 0.01  # m: an edge's information = ICP Hessian / point_sigma^2
+scan_to_scan_loss_scale: 0.03   # m: Cauchy scale of the ICP's point-to-line residuals
+scan_to_scan_edge_loss_scale: 3.0  # stds: Cauchy scale of the edge in the window
+scan_to_scan_max_correspondence_distance: 0.3
+scan_to_scan_final_correspondence_distance: 0.1
+scan_to_scan_max_iterations: 12
+scan_to_scan_max_query_points: 200
+scan_to_scan_min_pairs: 40
 odometry_translation_sigma_per_meter: 0.03
 odometry_rotation_sigma_per_radian: 0.1
 use_local_submap: true

@@ -44,6 +44,16 @@ LocalizerConfig readLocalizerConfig(const bim_map_server::ParameterSource& p) {
   get(p, "odometry_rotation_sigma", &c.window.odometry_rotation_sigma);
   get(p, "odometry_rotation_sigma_per_radian", &c.window.odometry_rotation_sigma_per_radian);
   get(p, "match_loss_scale", &c.window.match_loss_scale);
+  get(p, "scan_to_scan_matches", &c.scan_to_scan_matches);
+  get(p, "scan_to_scan_stride", &c.scan_to_scan_stride);
+  get(p, "scan_to_scan_point_sigma", &c.scan_to_scan.point_sigma);
+  get(p, "scan_to_scan_loss_scale", &c.scan_to_scan.loss_scale);
+  get(p, "scan_to_scan_max_correspondence_distance", &c.scan_to_scan.max_correspondence_distance);
+  get(p, "scan_to_scan_final_correspondence_distance", &c.scan_to_scan.final_correspondence_distance);
+  get(p, "scan_to_scan_max_iterations", &c.scan_to_scan.max_iterations);
+  get(p, "scan_to_scan_max_query_points", &c.scan_to_scan.max_query_points);
+  get(p, "scan_to_scan_min_pairs", &c.scan_to_scan.min_pairs);
+  get(p, "scan_to_scan_edge_loss_scale", &c.window.scan_to_scan_loss_scale);
   get(p, "use_local_submap", &c.use_local_submap);
   get(p, "local_submap_weight", &c.local_submap_weight);
   get(p, "local_submap_num_range_data", &c.local_submap.num_range_data);

@@ -139,6 +139,7 @@ bool GraphLocalizer::initialize(double stamp, const std::vector<Eigen::Vector2d>
   node.pose = m.pose;
   node.points = points;
   node.score = score;
+  if (config_.scan_to_scan_matches > 0) node.reference = std::make_shared<const ScanReference>(points, config_.scan_to_scan);
   if (!targets.empty()) {
     const FrozenSubmap* s = map_->submapsNear(m.pose.translation(), 1).front();
     node.constraints.push_back({static_cast<int>(s - map_->submaps().data()), s->global_pose,
@@ -160,6 +161,26 @@ bool GraphLocalizer::initialize(double stamp, const std::vector<Eigen::Vector2d>
   last_.violation = violation;
   last_.covariance = Eigen::Matrix3d::Identity() * 0.01;
   return true;
+}
+
+void GraphLocalizer::addScanToScanEdges(WindowNode* node) const {
+  if (config_.scan_to_scan_matches <= 0) return;
+  node->reference = std::make_shared<const ScanReference>(node->points, config_.scan_to_scan);
+  const auto& nodes = window_.nodes();
+  size_t back = 1;
+  for (int k = 0; k < config_.scan_to_scan_matches; ++k, back *= static_cast<size_t>(std::max(2, config_.scan_to_scan_stride))) {
+    if (back > nodes.size()) break;
+    const WindowNode& ref = nodes[nodes.size() - back];
+    if (!ref.reference) continue;
+    // From the odometry (independent of the map match), kept only near it: a scan pair that slid along a
+    // corridor or onto a person is not an edge.
+    const Pose2 guess = ref.odom.between(node->odom);
+    const ScanToScanMatch m = ref.reference->match(node->points, guess);
+    if (!m.ok) continue;
+    const Pose2 d = guess.between(m.relative);
+    if (std::hypot(d.x, d.y) > config_.max_correction_translation || std::abs(d.yaw) > config_.max_correction_rotation) continue;
+    node->relative.push_back({static_cast<int>(back), m.relative, m.information});
+  }
 }
 
 bool GraphLocalizer::trySearch(double stamp, const std::vector<Eigen::Vector2d>& points, const Pose2& odom, bool global,
@@ -253,6 +274,7 @@ LocalizerUpdate GraphLocalizer::addScan(double stamp, const std::vector<Eigen::V
     node.constraints.push_back({static_cast<int>(s - map_->submaps().data()), s->global_pose,
                                 s->global_pose.inverse() * m.pose, m.information});
   }
+  addScanToScanEdges(&node);
   WindowNode evicted;
   if (window_.add(std::move(node), &evicted) && config_.use_local_submap) local_submap_.insert(evicted.pose, evicted.points);
   u.covariance = window_.optimize();

@@ -51,6 +51,24 @@ class MatchEdge {
   Eigen::Matrix3d l_;
 };
 
+// Node b in node a's frame equals a scan-to-scan match, whitened by the square root of its information.
+class RelativeEdge {
+ public:
+  RelativeEdge(const Pose2& relative, const Eigen::Matrix3d& sqrt_information) : z_(relative), l_(sqrt_information) {}
+  template <typename T>
+  bool operator()(const T* const a, const T* const b, T* r) const {
+    const T c = ceres::cos(a[2]), s = ceres::sin(a[2]);
+    const T dx = b[0] - a[0], dy = b[1] - a[1];
+    const T e[3] = {c * dx + s * dy - z_.x, -s * dx + c * dy - z_.y, wrap(T(b[2] - a[2] - z_.yaw))};
+    for (int i = 0; i < 3; ++i) r[i] = l_(i, 0) * e[0] + l_(i, 1) * e[1] + l_(i, 2) * e[2];
+    return true;
+  }
+
+ private:
+  Pose2 z_;
+  Eigen::Matrix3d l_;
+};
+
 Eigen::Matrix3d sqrtInformation(const Eigen::Matrix3d& information) {
   // Symmetric square root via eigen decomposition (handles rank-deficient information from degenerate scans).
   Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es(0.5 * (information + information.transpose()));
@@ -97,6 +115,13 @@ Eigen::Matrix3d SlidingWindow::optimize() {
     problem.AddResidualBlock(new ceres::AutoDiffCostFunction<OdometryEdge, 3, 3, 3>(new OdometryEdge(delta, st, sr)),
                              nullptr, x[i - 1].data(), x[i].data());
   }
+  for (size_t i = 0; i < n; ++i)
+    for (const auto& r : nodes_[i].relative) {
+      if (r.back < 1 || static_cast<size_t>(r.back) > i || r.information.isZero()) continue;
+      problem.AddResidualBlock(new ceres::AutoDiffCostFunction<RelativeEdge, 3, 3, 3>(
+                                   new RelativeEdge(r.relative, sqrtInformation(r.information))),
+                               new ceres::CauchyLoss(options_.scan_to_scan_loss_scale), x[i - r.back].data(), x[i].data());
+    }
   bool any_match = false;
   for (size_t i = 0; i < n; ++i)
     for (const auto& c : nodes_[i].constraints) {

@@ -3,6 +3,7 @@
 
 #include "graph_localizer/graph_localizer.h"
 #include "ogm2pgbm/motion.h"
+#include "ogm2pgbm/run_simulator.h"
 #include "test_world.h"
 
 using namespace graph_localizer;
@@ -14,8 +15,9 @@ struct SimRun {
   std::vector<double> stamps;
 };
 
-// A loop through both rooms at 1 m/s, scans at 40 Hz, odometry with drift.
-SimRun simulateRun(uint64_t seed) {
+// A loop through both rooms at 1 m/s, scans at 40 Hz, odometry with drift: noise on every 2.5 cm step, or
+// with `wheel` that noise per 0.2 m / 0.2 rad increment, spread over its steps (the bench's wheel odometry).
+SimRun simulateRun(uint64_t seed, const ogm2pgbm::OdometryNoise* wheel = nullptr) {
   std::vector<Eigen::Vector2d> waypoints = {{2.0, 2.0}, {5.0, 2.0}, {5.0, 6.0}, {8.0, 6.0}, {12.0, 7.5},
                                             {12.0, 1.5}, {8.0, 1.0}, {7.0, 6.0}, {3.0, 7.0}, {5.0, 6.0},
                                             {5.0, 3.5}, {2.0, 2.5}};
@@ -36,7 +38,8 @@ SimRun simulateRun(uint64_t seed) {
   noise.alpha3 = 0.05;
   noise.alpha4 = 0.01;
   noise.seed = seed;
-  const auto odom = ogm2pgbm::simulateOdometry(poses, noise);
+  if (wheel) noise = *wheel, noise.seed = seed;
+  const auto odom = wheel ? ogm2pgbm::simulateWheelOdometry(poses, noise, 0.2, 0.2) : ogm2pgbm::simulateOdometry(poses, noise);
   SimRun r;
   for (size_t i = 0; i < poses.size(); ++i) {
     r.truth.emplace_back(poses[i].x, poses[i].y, poses[i].yaw);
@@ -62,14 +65,16 @@ struct Tracked {
   double rmse = 0.0, max_error = 0.0, rmse_yaw = 0.0;
 };
 
-Tracked track(const SimRun& run, const LocalizerConfig& config, uint64_t noise_seed) {
+// Tracks `run` from its true start; the scans are cast in `scene` (default: the map's own building).
+Tracked track(const SimRun& run, const LocalizerConfig& config, uint64_t noise_seed,
+              const ogm2pgbm::RayCaster* scene = nullptr) {
   GraphLocalizer loc(world().frozen, config);
   loc.setPose(run.truth.front(), false);
   std::mt19937 rng(noise_seed);
   Tracked t;
   double se = 0.0, sy = 0.0;
   for (size_t i = 0; i < run.truth.size(); ++i) {
-    const auto points = test::scanAt(world().caster, run.truth[i], &rng, 0.01);
+    const auto points = test::scanAt(scene ? *scene : world().caster, run.truth[i], &rng, 0.01);
     const LocalizerUpdate u = loc.addScan(run.stamps[i], points, run.odom[i]);
     EXPECT_TRUE(u.has_pose);
     t.poses.push_back(u.pose);
@@ -105,6 +110,34 @@ std::vector<ogm2pgbm::Disc> ringOfDiscs(const Pose2& centre, double distance, in
     discs.push_back({centre.x + distance * std::cos(a), centre.y + distance * std::sin(a), radius});
   }
   return discs;
+}
+
+// The building with clutter its map does not have: boxes of 0.2-0.7 m sides at any angle, about `per_m2` of
+// them per square metre, each at least 0.5 m off the run's route, drawn into a copy of the map.
+bim_map_server::OccupancyMap clutteredWorld(const SimRun& run, double per_m2, uint64_t seed, int* boxes) {
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<double> ux(0.4, 13.6), uy(0.4, 8.6), side(0.2, 0.7), angle(0.0, M_PI);
+  bim_map_server::OccupancyMap m = world().map;
+  const int want = static_cast<int>(per_m2 * 13.6 * 8.6);
+  *boxes = 0;
+  for (int attempt = 0; attempt < 100 * want && *boxes < want; ++attempt) {
+    const double cx = ux(rng), cy = uy(rng), w = side(rng), h = side(rng), a = angle(rng);
+    const double reach = 0.5 * std::hypot(w, h);
+    bool ok = true;
+    for (size_t i = 0; ok && i < run.truth.size(); i += 4) ok = std::hypot(run.truth[i].x - cx, run.truth[i].y - cy) > reach + 0.5;
+    if (!ok) continue;
+    const double c = std::cos(a), s = std::sin(a);
+    for (double y = cy - reach; y <= cy + reach; y += 0.025)
+      for (double x = cx - reach; x <= cx + reach; x += 0.025) {
+        const double u = c * (x - cx) + s * (y - cy), v = -s * (x - cx) + c * (y - cy);
+        int gx, gy;
+        if (std::abs(u) <= 0.5 * w && std::abs(v) <= 0.5 * h && m.worldToCell(x, y, &gx, &gy) &&
+            m.at(gx, gy) == bim_map_server::kFree)
+          m.at(gx, gy) = bim_map_server::kOccupied;
+      }
+    ++*boxes;
+  }
+  return m;
 }
 
 }  // namespace
@@ -289,4 +322,28 @@ TEST(GraphLocalizer, ViolationCountsBeamsThroughWallsAndPosesOutsideTheMap) {
   EXPECT_LT(loc.violationFraction(truth, points), 0.01);
   EXPECT_GT(loc.violationFraction(truth * Pose2(0.5, 0.0, 0.26), points), 0.1);
   EXPECT_EQ(loc.violationFraction(Pose2(-2.0, 4.0, M_PI), points), 1.0);
+}
+
+TEST(GraphLocalizer, ScanToScanEdgesHoldTheHeadingWhereClutterHidesTheWalls) {
+  // The loop through both rooms with clutter everywhere off the route, and odometry whose heading drifts: with
+  // scan-to-scan edges (the clutter is static, so two scans a moment apart agree on it) the window's nodes
+  // share the few walls any of them sees; with odometry edges alone each node has its own few. The bench's
+  // odometry noise: its heading drifts by degrees per metre.
+  ogm2pgbm::OdometryNoise bench;
+  bench.alpha1 = 0.03, bench.alpha2 = 0.0006, bench.alpha3 = 0.02, bench.alpha4 = 0.002;
+  const SimRun run = simulateRun(5, &bench);
+  int boxes = 0;
+  const bim_map_server::OccupancyMap scene = clutteredWorld(run, 2.0, 9, &boxes);
+  ASSERT_GT(boxes, 40);
+  const ogm2pgbm::RayCaster caster(scene);
+  LocalizerConfig off;
+  off.scan_to_scan_matches = 0;
+  const Tracked with = track(run, LocalizerConfig{}, 4, &caster);
+  const Tracked without = track(run, off, 4, &caster);
+  std::printf("%d boxes: yaw RMSE %.3f deg with scan-to-scan edges, %.3f deg without; RMSE %.2f / %.2f cm\n",
+              boxes, with.rmse_yaw * 180 / M_PI, without.rmse_yaw * 180 / M_PI, 100 * with.rmse,
+              100 * without.rmse);
+  EXPECT_LT(with.rmse_yaw, 0.75 * without.rmse_yaw);
+  EXPECT_LT(with.rmse_yaw, 0.3 * M_PI / 180);
+  EXPECT_LT(with.rmse, 0.03);
 }

@@ -5,6 +5,7 @@
 #include "graph_localizer/graph_localizer.h"
 #include "graph_localizer/local_submap.h"
 #include "graph_localizer/scan_lines.h"
+#include "graph_localizer/scan_to_scan_matcher.h"
 #include "graph_localizer/sliding_window.h"
 #include "test_world.h"
 
@@ -336,4 +337,49 @@ TEST(Covariance, GrowsAlongADegenerateCorridor) {
   // Along the corridor (x) far less certain than across it, and than anywhere in the rooms.
   EXPECT_GT(in_corridor(0, 0), 10.0 * in_corridor(1, 1));
   EXPECT_GT(in_corridor(0, 0), 10.0 * in_room(0, 0));
+}
+
+TEST(ScanToScanMatcher, RecoversTheRelativePoseOfTwoScansAmongFurnitureTheMapLacks) {
+  // Two scans 0.3 m and 4 degrees apart in a room with furniture; the guess (odometry) is 6 cm and 2 degrees off.
+  std::vector<ogm2pgbm::Disc> furniture;
+  for (int k = 0; k < 12; ++k) furniture.push_back({1.0 + 0.4 * k, k % 2 ? 1.0 : 4.6, 0.15});
+  std::mt19937 rng(3);
+  const Pose2 a(3.0, 2.6, 0.2), b = a * Pose2(0.3, 0.05, 0.07);
+  const auto pa = test::scanAt(world().caster, a, &rng, 0.01, furniture);
+  const auto pb = test::scanAt(world().caster, b, &rng, 0.01, furniture);
+  const ScanReference ref(pa, ScanToScanMatcherOptions{});
+  const Pose2 truth = a.between(b);
+  const ScanToScanMatch m = ref.match(pb, truth * Pose2(0.05, -0.03, 0.035));
+  ASSERT_TRUE(m.ok);
+  EXPECT_LT(truth.distanceTo(m.relative), 0.005);
+  EXPECT_LT(std::abs(normalizeAngle(m.relative.yaw - truth.yaw)), 0.1 * M_PI / 180);
+  EXPECT_GT(m.pairs, 100);
+  EXPECT_LT(m.rms, 0.02);
+  // Its information says so: a heading std well below a tenth of a degree.
+  EXPECT_LT(std::sqrt(m.information.inverse()(2, 2)), 0.1 * M_PI / 180);
+}
+
+TEST(ScanToScanMatcher, IsUncertainAlongACorridorAndRefusesWhatDoesNotOverlap) {
+  // Two parallel walls, 2 m apart, 20 m long: pairs constrain across the corridor and the heading, not along it.
+  std::vector<Eigen::Vector2d> corridor;
+  for (double x = -10.0; x <= 10.0; x += 0.05) corridor.emplace_back(x, 1.0), corridor.emplace_back(x, -1.0);
+  const ScanReference ref(corridor, ScanToScanMatcherOptions{});
+  const ScanToScanMatch m = ref.match(corridor, Pose2(0.02, 0.03, 0.01));
+  ASSERT_TRUE(m.ok);
+  EXPECT_NEAR(m.relative.y, 0.0, 1e-3);
+  EXPECT_NEAR(m.relative.yaw, 0.0, 1e-4);
+  EXPECT_GT(m.information(1, 1), 1e3 * std::max(1e-12, std::abs(m.information(0, 0))));
+  // Nothing in common (the query 5 m beside the reference): no result.
+  std::vector<Eigen::Vector2d> away;
+  for (const auto& p : corridor) away.emplace_back(p.x(), p.y() + 5.0);
+  EXPECT_FALSE(ref.match(away, Pose2()).ok);
+  // Non-finite points are ignored, an empty scan matches nothing.
+  std::vector<Eigen::Vector2d> bad = corridor;
+  bad.emplace_back(std::nan(""), 1.0);
+  bad.emplace_back(std::numeric_limits<double>::infinity(), 0.0);
+  const ScanReference with_nan(bad, ScanToScanMatcherOptions{});
+  EXPECT_EQ(with_nan.size(), corridor.size());
+  EXPECT_TRUE(with_nan.match(bad, Pose2(0.0, 0.02, 0.0)).ok);
+  EXPECT_FALSE(ScanReference({}, ScanToScanMatcherOptions{}).match(corridor, Pose2()).ok);
+  EXPECT_FALSE(ref.match({}, Pose2()).ok);
 }

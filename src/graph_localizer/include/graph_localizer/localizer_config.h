@@ -8,6 +8,7 @@
 #include "graph_localizer/matching_grid.h"
 #include "graph_localizer/scan_lines.h"
 #include "graph_localizer/scan_preprocessor.h"
+#include "graph_localizer/scan_to_scan_matcher.h"
 #include "graph_localizer/sliding_window.h"
 
 namespace graph_localizer {
@@ -21,6 +22,11 @@ struct LocalizerConfig {
   FastCorrelativeScanMatcherOptions search;      // linear/angular_search_window, min_score, branch_and_bound_depth
   SlidingWindowOptions window;                   // window_size, odometry sigmas, match_loss_scale
   LocalSubmapOptions local_submap;               // num_range_data, rebuild_every
+  // Scan-to-scan edges in the window: each new node is matched (point-to-line ICP) against the nodes 1, stride,
+  // stride^2, ... places before it, scan_to_scan_matches of them (0 = off: odometry edges only).
+  ScanToScanMatcherOptions scan_to_scan;         // scan_to_scan_* (point_sigma, loss_scale, ...)
+  int scan_to_scan_matches = 2;
+  int scan_to_scan_stride = 8;
   bool use_local_submap = true;
   double local_submap_weight = 0.5;              // relative to a frozen submap
   // Scans are matched against the union of all frozen submaps fused into one grid at load time (true), or

@@ -4,6 +4,7 @@
 
 #include <Eigen/Core>
 #include <deque>
+#include <memory>
 #include <vector>
 
 #include "graph_localizer/pose2.h"
@@ -21,6 +22,8 @@ struct SlidingWindowOptions {
   // Robust loss on match constraints (Cauchy, in units of the constraint's standard deviation): a bad match
   // (clutter, people) is down-weighted instead of dragging the window.
   double match_loss_scale = 3.0;
+  // Robust loss on scan-to-scan edges (Cauchy, in stds): a pair misled by people walking is down-weighted.
+  double scan_to_scan_loss_scale = 3.0;
   int max_num_iterations = 10;
 };
 
@@ -33,12 +36,23 @@ struct MatchConstraint {
   Eigen::Matrix3d information = Eigen::Matrix3d::Zero();
 };
 
+// A scan-to-scan edge: this node's pose in the frame of the node `back` places earlier in the window.
+struct RelativeConstraint {
+  int back = 1;
+  Pose2 relative;
+  Eigen::Matrix3d information = Eigen::Matrix3d::Zero();
+};
+
+class ScanReference;
+
 struct WindowNode {
   double stamp = 0.0;
   Pose2 odom;   // odometry pose of the robot at `stamp`
   Pose2 pose;   // estimate in the map frame (optimized)
   std::vector<MatchConstraint> constraints;
   std::vector<Eigen::Vector2d> points;  // the node's scan in the robot frame (for the local submap)
+  std::vector<RelativeConstraint> relative;        // scan-to-scan edges to earlier nodes of the window
+  std::shared_ptr<const ScanReference> reference;  // the scan prepared for later nodes' scan-to-scan matching
   double score = 0.0;
 };
 
