@@ -139,7 +139,7 @@ bool GraphLocalizer::initialize(double stamp, const std::vector<Eigen::Vector2d>
   node.pose = m.pose;
   node.points = points;
   node.score = score;
-  if (config_.scan_to_scan_matches > 0) node.reference = std::make_shared<const ScanReference>(points, config_.scan_to_scan);
+  addScanToScanEdges(&node);  // the window is empty: only the node's own reference for the next nodes
   if (!targets.empty()) {
     const FrozenSubmap* s = map_->submapsNear(m.pose.translation(), 1).front();
     node.constraints.push_back({static_cast<int>(s - map_->submaps().data()), s->global_pose,

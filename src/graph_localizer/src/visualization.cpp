@@ -56,7 +56,16 @@ visualization_msgs::MarkerArray windowMarkers(const GraphLocalizer& loc, const s
   auto nodes = marker(frame, stamp, "window_nodes", 0, visualization_msgs::Marker::SPHERE_LIST, 0.06, 1.0f, 0.5f, 0.0f);
   auto edges = marker(frame, stamp, "window_odometry", 0, visualization_msgs::Marker::LINE_STRIP, 0.015, 1.0f, 0.5f, 0.0f);
   auto constraints = marker(frame, stamp, "window_constraints", 0, visualization_msgs::Marker::LINE_LIST, 0.005, 0.2f, 0.8f, 0.2f, 0.5f);
-  for (const auto& n : loc.window().nodes()) {
+  // Scan-to-scan edges, drawn a little above the odometry chain.
+  auto relative = marker(frame, stamp, "window_scan_to_scan", 0, visualization_msgs::Marker::LINE_LIST, 0.008, 0.9f, 0.2f, 0.8f, 0.8f);
+  const auto& window = loc.window().nodes();
+  for (size_t i = 0; i < window.size(); ++i)
+    for (const auto& r : window[i].relative) {
+      if (r.back < 1 || static_cast<size_t>(r.back) > i) continue;
+      relative.points.push_back(point(window[i - r.back].pose.translation(), 0.08));
+      relative.points.push_back(point(window[i].pose.translation(), 0.08));
+    }
+  for (const auto& n : window) {
     nodes.points.push_back(point(n.pose.translation()));
     edges.points.push_back(point(n.pose.translation()));
     for (const auto& c : n.constraints) {
@@ -67,6 +76,7 @@ visualization_msgs::MarkerArray windowMarkers(const GraphLocalizer& loc, const s
   out.markers.push_back(nodes);
   if (edges.points.size() >= 2) out.markers.push_back(edges);
   if (!constraints.points.empty()) out.markers.push_back(constraints);
+  if (!relative.points.empty()) out.markers.push_back(relative);
   auto text = marker(frame, stamp, "status", 0, visualization_msgs::Marker::TEXT_VIEW_FACING, 0.3, 1.0f, 1.0f, 1.0f);
   if (!loc.window().empty()) text.pose.position = point(loc.window().newest().pose.translation(), 1.0);
   text.text = status_text;
