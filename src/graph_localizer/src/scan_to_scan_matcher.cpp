@@ -9,7 +9,7 @@ namespace graph_localizer {
 
 // A uniform grid over the reference's points (cells at least the pairing distance and the normal radius, so
 // a point's neighbours lie in its 3 x 3 cells), stored compactly: each cell's points are a slice of one array.
-struct ScanReference::Tree {
+struct ScanReference::Grid {
   double cell = 0.3, x0 = 0.0, y0 = 0.0;
   int nx = 0, ny = 0;
   std::vector<int> start, index;
@@ -33,13 +33,13 @@ struct ScanReference::Tree {
 };
 
 ScanReference::ScanReference(const std::vector<Eigen::Vector2d>& points, const ScanToScanMatcherOptions& options)
-    : options_(options), tree_(new Tree) {
+    : options_(options), grid_(new Grid) {
   for (const auto& p : points)
     if (p.allFinite()) points_.push_back(p);
   normals_.assign(points_.size(), Eigen::Vector2d::Zero());
   has_normal_.assign(points_.size(), false);
   if (points_.empty()) return;
-  Tree& t = *tree_;
+  Grid& t = *grid_;
   t.cell = std::max({options_.max_correspondence_distance, options_.final_correspondence_distance, options_.normal_radius, 0.01});
   Eigen::Vector2d lo = points_.front(), hi = points_.front();
   for (const auto& p : points_) lo = lo.cwiseMin(p), hi = hi.cwiseMax(p);
@@ -116,7 +116,7 @@ ScanToScanMatch ScanReference::match(const std::vector<Eigen::Vector2d>& query, 
       const Eigen::Vector2d w(x + c * p.x() - s * p.y(), y + s * p.x() + c * p.y());
       int best = -1;
       double best_d2 = dmax * dmax;
-      tree_->around(w, [&](int j) {
+      grid_->around(w, [&](int j) {
         const double d2 = (points_[j] - w).squaredNorm();
         if (d2 <= best_d2) best_d2 = d2, best = j;
       });

@@ -16,25 +16,6 @@ T wrap(const T& a) {
   return ceres::atan2(ceres::sin(a), ceres::cos(a));
 }
 
-// Relative motion between two consecutive nodes equals the odometry's, weighted by its uncertainty.
-class OdometryEdge {
- public:
-  OdometryEdge(const Pose2& delta, double sigma_t, double sigma_r) : delta_(delta), wt_(1.0 / sigma_t), wr_(1.0 / sigma_r) {}
-  template <typename T>
-  bool operator()(const T* const a, const T* const b, T* r) const {
-    const T c = ceres::cos(a[2]), s = ceres::sin(a[2]);
-    const T dx = b[0] - a[0], dy = b[1] - a[1];
-    r[0] = wt_ * (c * dx + s * dy - delta_.x);
-    r[1] = wt_ * (-s * dx + c * dy - delta_.y);
-    r[2] = wr_ * wrap(T(b[2] - a[2] - delta_.yaw));
-    return true;
-  }
-
- private:
-  Pose2 delta_;
-  double wt_, wr_;
-};
-
 // The node at submap_pose * relative_pose, whitened by the square root of the information.
 class MatchEdge {
  public:
@@ -51,7 +32,8 @@ class MatchEdge {
   Eigen::Matrix3d l_;
 };
 
-// Node b in node a's frame equals a scan-to-scan match, whitened by the square root of its information.
+// Node b in node a's frame equals a relative measurement (odometry, a scan-to-scan match), whitened by the
+// square root of its information.
 class RelativeEdge {
  public:
   RelativeEdge(const Pose2& relative, const Eigen::Matrix3d& sqrt_information) : z_(relative), l_(sqrt_information) {}
@@ -112,7 +94,8 @@ Eigen::Matrix3d SlidingWindow::optimize() {
     const double dist = std::hypot(delta.x, delta.y), turn = std::abs(delta.yaw);
     const double st = options_.odometry_translation_sigma + options_.odometry_translation_sigma_per_meter * dist;
     const double sr = options_.odometry_rotation_sigma + options_.odometry_rotation_sigma_per_radian * turn;
-    problem.AddResidualBlock(new ceres::AutoDiffCostFunction<OdometryEdge, 3, 3, 3>(new OdometryEdge(delta, st, sr)),
+    const Eigen::Matrix3d odometry_sqrt_information = Eigen::Vector3d(1.0 / st, 1.0 / st, 1.0 / sr).asDiagonal();
+    problem.AddResidualBlock(new ceres::AutoDiffCostFunction<RelativeEdge, 3, 3, 3>(new RelativeEdge(delta, odometry_sqrt_information)),
                              nullptr, x[i - 1].data(), x[i].data());
   }
   for (size_t i = 0; i < n; ++i)

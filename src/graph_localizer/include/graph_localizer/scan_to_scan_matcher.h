@@ -45,11 +45,11 @@ class ScanReference {
   ScanToScanMatch match(const std::vector<Eigen::Vector2d>& query, const Pose2& guess) const;
 
  private:
-  struct Tree;
+  struct Grid;
   ScanToScanMatcherOptions options_;
   std::vector<Eigen::Vector2d> points_, normals_;
   std::vector<bool> has_normal_;
-  std::unique_ptr<Tree> tree_;
+  std::unique_ptr<Grid> grid_;
 };
 
 }  // namespace graph_localizer
