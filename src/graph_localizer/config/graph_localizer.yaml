@@ -32,6 +32,7 @@ scan_to_scan_final_correspondence_distance: 0.1
 scan_to_scan_max_iterations: 12
 scan_to_scan_max_query_points: 200
 scan_to_scan_min_pairs: 40
+scan_to_scan_normal_radius: 0.15  # m (a 1-degree laser may want 0.3)
 odometry_translation_sigma_per_meter: 0.03
 odometry_rotation_sigma_per_radian: 0.1
 use_local_submap: true

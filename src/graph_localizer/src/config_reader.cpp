@@ -53,6 +53,7 @@ LocalizerConfig readLocalizerConfig(const bim_map_server::ParameterSource& p) {
   get(p, "scan_to_scan_max_iterations", &c.scan_to_scan.max_iterations);
   get(p, "scan_to_scan_max_query_points", &c.scan_to_scan.max_query_points);
   get(p, "scan_to_scan_min_pairs", &c.scan_to_scan.min_pairs);
+  get(p, "scan_to_scan_normal_radius", &c.scan_to_scan.normal_radius);
   get(p, "scan_to_scan_edge_loss_scale", &c.window.scan_to_scan_loss_scale);
   get(p, "use_local_submap", &c.use_local_submap);
   get(p, "local_submap_weight", &c.local_submap_weight);

@@ -1,5 +1,10 @@
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <cstdio>
+#include <sstream>
+#include <string>
+
 #include "graph_localizer/ceres_scan_matcher.h"
 #include "graph_localizer/fast_correlative_scan_matcher.h"
 #include "graph_localizer/graph_localizer.h"
@@ -382,4 +387,65 @@ TEST(ScanToScanMatcher, IsUncertainAlongACorridorAndRefusesWhatDoesNotOverlap) {
   EXPECT_TRUE(with_nan.match(bad, Pose2(0.0, 0.02, 0.0)).ok);
   EXPECT_FALSE(ScanReference({}, ScanToScanMatcherOptions{}).match(corridor, Pose2()).ok);
   EXPECT_FALSE(ref.match({}, Pose2()).ok);
+}
+
+TEST(ScanToScanMatcher, MatchesConsecutiveScansOfARealLaserLog) {
+  // The Intel Research Lab log (CARMEN, SICK LMS: 180 beams over 180 degrees), corrected by SLAM: each FLASER
+  // line holds the ranges and the corrected laser pose. Every consecutive pair is matched twice: from the
+  // corrected relative pose, and from it 9 cm and 2.3 degrees off (a guess as wrong as odometry's after a turn).
+  const std::string path = std::string(SHARED_DATA_DIR) + "/lidar/intel-corrected.log.gz";
+  FILE* f = popen(("gzip -dc '" + path + "' 2>/dev/null").c_str(), "r");
+  ASSERT_NE(f, nullptr) << path;
+  struct Scan {
+    std::vector<Eigen::Vector2d> points;
+    Pose2 corrected;
+  };
+  std::vector<Scan> scans;
+  char buf[16384];
+  while (std::fgets(buf, sizeof(buf), f)) {
+    std::istringstream in(buf);
+    std::string tag;
+    int n = 0;
+    if (!(in >> tag) || tag != "FLASER" || !(in >> n) || n != 180) continue;
+    std::vector<float> ranges(n);
+    for (float& r : ranges) in >> r;
+    Scan sc;
+    in >> sc.corrected.x >> sc.corrected.y >> sc.corrected.yaw;
+    if (!in) continue;
+    // 81.83 m means no return; the SICK's useful range is under 50 m.
+    sc.points = ScanPreprocessor().process(ranges, -M_PI / 2, M_PI / 180, 0.0, 50.0, Pose2());
+    scans.push_back(std::move(sc));
+  }
+  pclose(f);
+  ASSERT_GT(scans.size(), 900u) << path;
+  std::vector<double> dt, dr;
+  int refused = 0, pairs_both = 0, same = 0;
+  for (size_t i = 0; i + 1 < scans.size(); ++i) {
+    const ScanReference ref(scans[i].points, ScanToScanMatcherOptions{});
+    const Pose2 truth = scans[i].corrected.between(scans[i + 1].corrected);
+    const ScanToScanMatch a = ref.match(scans[i + 1].points, truth);
+    const ScanToScanMatch b = ref.match(scans[i + 1].points, truth * Pose2(0.08, -0.04, 0.04));
+    if (!a.ok) {
+      ++refused;
+      continue;
+    }
+    dt.push_back(truth.distanceTo(a.relative));
+    dr.push_back(std::abs(normalizeAngle(a.relative.yaw - truth.yaw)));
+    if (b.ok) {
+      ++pairs_both;
+      same += a.relative.distanceTo(b.relative) < 0.01 && std::abs(normalizeAngle(a.relative.yaw - b.relative.yaw)) < 0.2 * M_PI / 180;
+    }
+  }
+  auto quantile = [](std::vector<double> v, double q) {
+    std::sort(v.begin(), v.end());
+    return v[static_cast<size_t>(q * (v.size() - 1))];
+  };
+  std::printf("%zu pairs, %d refused; vs the corrected poses: median %.2f cm / %.3f deg, p90 %.2f cm / %.3f deg; "
+              "from the wrong guess the same result (1 cm, 0.2 deg) in %d of %d\n",
+              scans.size() - 1, refused, 100 * quantile(dt, 0.5), quantile(dr, 0.5) * 180 / M_PI, 100 * quantile(dt, 0.9),
+              quantile(dr, 0.9) * 180 / M_PI, same, pairs_both);
+  EXPECT_LT(refused, static_cast<int>(scans.size() / 10));
+  EXPECT_LT(quantile(dt, 0.5), 0.03);
+  EXPECT_LT(quantile(dr, 0.5), 0.5 * M_PI / 180);
+  EXPECT_GT(same, 0.9 * pairs_both);
 }
