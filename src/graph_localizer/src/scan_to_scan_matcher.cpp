@@ -1,7 +1,7 @@
 #include "graph_localizer/scan_to_scan_matcher.h"
 
+#include <Eigen/Cholesky>
 #include <Eigen/Eigenvalues>
-#include <Eigen/LU>
 #include <algorithm>
 #include <cmath>
 
