@@ -163,6 +163,11 @@ bool GraphLocalizer::initialize(double stamp, const std::vector<Eigen::Vector2d>
   return true;
 }
 
+bool GraphLocalizer::withinMaxCorrection(const Pose2& correction) const {
+  return std::hypot(correction.x, correction.y) <= config_.max_correction_translation &&
+         std::abs(correction.yaw) <= config_.max_correction_rotation;
+}
+
 void GraphLocalizer::addScanToScanEdges(WindowNode* node) const {
   if (config_.scan_to_scan_matches <= 0) return;
   node->reference = std::make_shared<const ScanReference>(node->points, config_.scan_to_scan);
@@ -178,7 +183,7 @@ void GraphLocalizer::addScanToScanEdges(WindowNode* node) const {
     const ScanToScanMatch m = ref.reference->match(node->points, guess);
     if (!m.ok) continue;
     const Pose2 d = guess.between(m.relative);
-    if (std::hypot(d.x, d.y) > config_.max_correction_translation || std::abs(d.yaw) > config_.max_correction_rotation) continue;
+    if (!withinMaxCorrection(d)) continue;
     node->relative.push_back({static_cast<int>(back), m.relative, m.information});
   }
 }
@@ -266,8 +271,7 @@ LocalizerUpdate GraphLocalizer::addScan(double stamp, const std::vector<Eigen::V
   node.odom = odom;
   node.points = points;
   const Pose2 correction = prediction.between(m.pose);
-  const bool plausible = std::hypot(correction.x, correction.y) <= config_.max_correction_translation &&
-                         std::abs(correction.yaw) <= config_.max_correction_rotation;
+  const bool plausible = withinMaxCorrection(correction);
   node.pose = plausible ? m.pose : prediction;
   if (plausible && !near.empty()) {
     const FrozenSubmap* s = near.front();

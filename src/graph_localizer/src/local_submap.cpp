@@ -25,15 +25,11 @@ void LocalSubmap::insert(const Pose2& pose, const std::vector<Eigen::Vector2d>& 
   for (size_t k = 0; k < std::min(m, near.size()); ++k) kept.push_back(near[k * near.size() / std::min(m, near.size())]);
   scans_.emplace_back(pose, std::move(kept));
   while (static_cast<int>(scans_.size()) > options_.num_range_data) scans_.pop_front();
-  if (pending_.valid() && --pending_in_ <= 0) {
-    std::unique_ptr<MatchingGrid> g = pending_.get();
-    if (g) grid_ = std::move(g);
-  }
+  if (pending_.valid() && --pending_in_ <= 0) take(pending_.get());
   if (++since_rebuild_ >= options_.rebuild_every && static_cast<int>(scans_.size()) >= options_.rebuild_every) {
     since_rebuild_ = 0;
     if (options_.rebuild_lag <= 0) {
-      std::unique_ptr<MatchingGrid> g = build(scans_, options_, grid_options_);
-      if (g) grid_ = std::move(g);
+      take(build(scans_, options_, grid_options_));
     } else if (!pending_.valid()) {  // (one rebuild at a time: with rebuild_lag >= rebuild_every, every other)
       pending_ = std::async(std::launch::async, [scans = scans_, o = options_, go = grid_options_] {
         return build(scans, o, go);
@@ -41,6 +37,10 @@ void LocalSubmap::insert(const Pose2& pose, const std::vector<Eigen::Vector2d>& 
       pending_in_ = options_.rebuild_lag;
     }
   }
+}
+
+void LocalSubmap::take(std::unique_ptr<MatchingGrid> grid) {
+  if (grid) grid_ = std::move(grid);  // an empty rebuild keeps the grid before it
 }
 
 std::unique_ptr<MatchingGrid> LocalSubmap::build(const Scans& scans, const LocalSubmapOptions& options,

@@ -77,6 +77,8 @@ class GraphLocalizer {
  private:
   // Acceptance of a (re)localization candidate after refinement, from its score and violation share.
   using Acceptance = std::function<bool(double score, double violation)>;
+  // A match this far from what odometry predicts is trusted (max_correction_translation / _rotation).
+  bool withinMaxCorrection(const Pose2& correction) const;
   // Scan-to-scan edges from a new node to earlier ones of the window (and the node's own reference).
   void addScanToScanEdges(WindowNode* node) const;
   bool initialize(double stamp, const std::vector<Eigen::Vector2d>& points, const Pose2& odom, const Pose2& guess,

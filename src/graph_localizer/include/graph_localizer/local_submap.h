@@ -40,6 +40,7 @@ class LocalSubmap {
   size_t size() const { return scans_.size(); }
 
  private:
+  void take(std::unique_ptr<MatchingGrid> grid);
   using Scans = std::deque<std::pair<Pose2, std::vector<Eigen::Vector2d>>>;
   static std::unique_ptr<MatchingGrid> build(const Scans& scans, const LocalSubmapOptions& options,
                                              const MatchingGridOptions& grid_options);

@@ -235,7 +235,8 @@ int main(int argc, char** argv) {
   getrusage(RUSAGE_SELF, &usage);
   const double process_ms = 1e3 * (usage.ru_utime.tv_sec + usage.ru_stime.tv_sec) +
                             1e-3 * (usage.ru_utime.tv_usec + usage.ru_stime.tv_usec);
+  const double worker_ms = process_ms - threadCpuMs();
   std::printf("the localizer's worker thread (local submap rebuilds): %.2f s CPU over %.1f s of data (%.1f %% of a core)\n",
-              1e-3 * (process_ms - threadCpuMs()), duration, 0.1 * (process_ms - threadCpuMs()) / std::max(duration, 1e-9));
+              1e-3 * worker_ms, duration, 0.1 * worker_ms / std::max(duration, 1e-9));
   return 0;
 }
