@@ -15,6 +15,7 @@ find_package(ZLIB REQUIRED)
 find_package(Eigen3 REQUIRED)
 find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs)
 find_package(Threads REQUIRED)
+find_package(embree 3 REQUIRED)  # the 3D worlds' ray casting (Debian: libembree-dev)
 
 # bim_map_server's catkin variables also carry its ROS dependencies; the core takes only its ROS-free library.
 set(BIM_MAP_SERVER_CORE_LIBRARY "")
@@ -57,6 +58,7 @@ set(OGM2PGBM_CORE_SOURCES
   src/pbstream_validator.cpp
   src/submap_renderer.cpp
   src/run_simulator.cpp
+  src/mesh_world.cpp
 )
 add_library(ogm2pgbm_core ${OGM2PGBM_CORE_SOURCES} ${PBSTREAM_PROTO_SRCS} ${PBSTREAM_PROTO_HDRS})
 target_include_directories(ogm2pgbm_core
@@ -64,7 +66,7 @@ target_include_directories(ogm2pgbm_core
   PRIVATE ${CMAKE_CURRENT_BINARY_DIR} ${Protobuf_INCLUDE_DIRS})
 target_link_libraries(ogm2pgbm_core
   PUBLIC ${BIM_MAP_SERVER_CORE_LIBRARY} ${OpenCV_LIBS} Threads::Threads
-  PRIVATE protobuf::libprotobuf ZLIB::ZLIB)
+  PRIVATE protobuf::libprotobuf ZLIB::ZLIB embree)
 set_target_properties(ogm2pgbm_core PROPERTIES POSITION_INDEPENDENT_CODE ON)
 
 # The ROS side: simulated sensor data as rosbags (the map builder's --bag, the bench's robot runs) and
@@ -132,6 +134,9 @@ if(CATKIN_ENABLE_TESTING)
     OGM2PGBM_EXE="$<TARGET_FILE:ogm2pgbm>" PBSTREAM_TO_OGM_EXE="$<TARGET_FILE:pbstream_to_ogm>"
     PBSTREAM_INFO_EXE="$<TARGET_FILE:pbstream_info>")
   add_dependencies(test_tools_bad_input ogm2pgbm pbstream_to_ogm pbstream_info)
+
+  catkin_add_gtest(test_mesh_world test/test_mesh_world.cpp)
+  target_link_libraries(test_mesh_world ogm2pgbm_core gtest_main)
 
   catkin_add_gtest(test_run_simulator test/test_run_simulator.cpp)
   target_link_libraries(test_run_simulator ogm2pgbm_core gtest_main)

@@ -24,6 +24,7 @@
   <depend>eigen</depend>
   <depend>libopencv-dev</depend>
   <build_depend>protobuf-dev</build_depend>
+  <depend>libembree-dev</depend>
 
   <test_depend>gtest</test_depend>
   <test_depend>rostest</test_depend>

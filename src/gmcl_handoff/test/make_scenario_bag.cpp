@@ -50,7 +50,7 @@ int main(int argc, char** argv) {
       const double v = k ? std::hypot(s.odom.x - run.steps[k - 1].odom.x, s.odom.y - run.steps[k - 1].odom.y) / dt : 0.0;
       bag.writeOdometry(t, s.odom, v, 0.0);
       bag.writeGroundTruth(t, s.truth);
-      bag.writeScan(t, run.laser, s.ranges, 0.025);
+      bag.writeScan(t, run.laser, s.ranges, 0.025, 0.0);  // cast at once: no sweep
     }
     bag.close();
     std::printf("make_scenario_bag: %s: %zu scans, %.1f s, kidnapping at step %zu, %d boxes of furniture\n", argv[2],

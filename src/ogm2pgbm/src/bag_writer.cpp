@@ -25,13 +25,14 @@ geometry_msgs::Quaternion yawToQuaternion(double yaw) {
 }
 
 geometry_msgs::TransformStamped transform(const ros::Time& stamp, const std::string& parent, const std::string& child,
-                                          double x, double y, double yaw) {
+                                          double x, double y, double yaw, double z = 0.0) {
   geometry_msgs::TransformStamped t;
   t.header.stamp = stamp;
   t.header.frame_id = parent;
   t.child_frame_id = child;
   t.transform.translation.x = x;
   t.transform.translation.y = y;
+  t.transform.translation.z = z;
   t.transform.rotation = yawToQuaternion(yaw);
   return t;
 }
@@ -59,7 +60,7 @@ SimulatedBagWriter::~SimulatedBagWriter() {
 
 void SimulatedBagWriter::writeStaticTransforms(const ros::Time& stamp) {
   tf2_msgs::TFMessage msg;
-  msg.transforms.push_back(transform(stamp, frames_.base, frames_.laser, frames_.laser_x, frames_.laser_y, frames_.laser_yaw));
+  msg.transforms.push_back(transform(stamp, frames_.base, frames_.laser, frames_.laser_x, frames_.laser_y, frames_.laser_yaw, frames_.laser_z));
   // Latched, as robot_state_publisher and static_transform_publisher publish it (and `rosbag record` records
   // it): `rosbag play` then latches it too, so a node started or restarted during the playback still gets the
   // laser's mounting.
@@ -74,7 +75,7 @@ void SimulatedBagWriter::writeStaticTransforms(const ros::Time& stamp) {
 }
 
 void SimulatedBagWriter::writeScan(const ros::Time& stamp, const LaserSpec& spec, const std::vector<float>& ranges,
-                                   double scan_time) {
+                                   double scan_time, double time_increment) {
   sensor_msgs::LaserScan scan;
   scan.header.stamp = stamp;
   scan.header.frame_id = frames_.laser;
@@ -85,7 +86,7 @@ void SimulatedBagWriter::writeScan(const ros::Time& stamp, const LaserSpec& spec
   scan.range_min = static_cast<float>(spec.range_min);
   scan.range_max = static_cast<float>(spec.range_max);
   scan.scan_time = static_cast<float>(scan_time);
-  scan.time_increment = spec.num_beams > 0 ? static_cast<float>(scan_time / spec.num_beams) : 0.0f;
+  scan.time_increment = static_cast<float>(time_increment);
   scan.ranges = ranges;
   bag_->write("/scan", stamp, scan);
 }

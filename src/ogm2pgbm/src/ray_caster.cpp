@@ -117,18 +117,23 @@ RayResult RayCaster::cast(double x, double y, double angle, double max_range) co
   }
 }
 
+double rayDiscDistance(double x, double y, double dx, double dy, const Disc& d) {
+  // Nearest intersection of the ray with the circle, if it lies in front of the origin.
+  const double ox = x - d.x, oy = y - d.y;
+  const double c = ox * ox + oy * oy - d.radius * d.radius;
+  if (c <= 0.0) return -1.0;  // origin inside the disc
+  const double b = ox * dx + oy * dy;
+  const double disc = b * b - c;
+  if (disc < 0.0) return -1.0;
+  const double t = -b - std::sqrt(disc);
+  return t > 0.0 ? t : -1.0;
+}
+
 RayResult RayCaster::cast(double x, double y, double angle, double max_range, const std::vector<Disc>& discs) const {
   RayResult r = cast(x, y, angle, max_range);
   const double dx = std::cos(angle), dy = std::sin(angle);
   for (const Disc& d : discs) {
-    // Nearest intersection of the ray with the circle, if it lies in front of the origin.
-    const double ox = x - d.x, oy = y - d.y;
-    const double c = ox * ox + oy * oy - d.radius * d.radius;
-    if (c <= 0.0) continue;  // origin inside the disc
-    const double b = ox * dx + oy * dy;
-    const double disc = b * b - c;
-    if (disc < 0.0) continue;
-    const double t = -b - std::sqrt(disc);
+    const double t = rayDiscDistance(x, y, dx, dy, d);
     if (t > 0.0 && t < r.range) r = {t, RayEnd::kHit};
   }
   return r;

@@ -42,16 +42,6 @@ uint64_t mix(uint64_t seed, uint64_t i) {
   return z ^ (z >> 31);
 }
 
-// LaserScan ranges of cast beams: a hit within the sensor's limits, +Inf (no return, REP 117) otherwise.
-// (bag_writer.h's toLaserRanges does the same on the ROS side; the core cannot link it.)
-std::vector<float> laserRanges(const std::vector<RayResult>& rays, const LaserSpec& spec) {
-  std::vector<float> out(rays.size(), std::numeric_limits<float>::infinity());
-  for (size_t i = 0; i < rays.size(); ++i)
-    if (rays[i].hit() && rays[i].range >= spec.range_min && rays[i].range <= spec.range_max)
-      out[i] = static_cast<float>(rays[i].range);
-  return out;
-}
-
 std::string fmt(double v) {
   std::ostringstream s;
   s << v;
@@ -140,8 +130,37 @@ std::vector<Pose2D> simulateWheelOdometry(const std::vector<Pose2D>& motion, con
   return odom;
 }
 
+RunSimulatorConfig hokuyoUst10lxRun() {
+  RunSimulatorConfig c;
+  // urg_node reports the UST-10LX's limits as 0.02-30 m; the datasheet rates it to 10 m (at 10 % reflectance).
+  c.laser = LaserSpec::fromFieldOfView(1081, 270.0 * M_PI / 180.0, 0.02, 30.0);
+  LidarEffects& e = c.lidar;
+  e.mixed_pixel_probability = 0.3;
+  e.mixed_pixel_min_gap = 0.1;
+  e.glass_return_normal = 0.8;
+  e.glass_return_oblique = 0.05;
+  e.glass_lobe_exponent = 8.0;
+  e.grazing_dropout_start_deg = 75.0;
+  e.rated_range = 10.0;
+  e.detection_range = 25.0;
+  e.no_return = NoReturn::kBelowRangeMin;
+  e.error_code_range = 0.001;
+  e.sweep = true;
+  return c;
+}
+
+double beamTimeIncrement(const RunSimulatorConfig& c) {
+  return c.lidar.sweep && c.scan_rate > 0.0 ? std::abs(c.laser.angle_increment) / (2.0 * M_PI * c.scan_rate) : 0.0;
+}
+
 RunSimulator::RunSimulator(const bim_map_server::OccupancyMap& world, const RunSimulatorConfig& config)
-    : world_(world), config_(config), caster_(world) {}
+    : grid_(&world), config_(config), caster_(std::make_unique<RayCaster>(world)) {}
+
+RunSimulator::RunSimulator(const MeshWorld& world, const RunSimulatorConfig& config,
+                           const bim_map_server::OccupancyMap* drivable)
+    : grid_(drivable), mesh_(&world), config_(config) {
+  if (grid_) caster_ = std::make_unique<RayCaster>(*grid_);
+}
 
 Pose2D RunSimulator::truthAt(const TimedTrajectory& trajectory, double t) const {
   const double start = trajectory.startTime();
@@ -153,9 +172,122 @@ Pose2D RunSimulator::laserPose(const Pose2D& base) const {
   return compose(base, Pose2D{config_.laser_x, config_.laser_y, config_.laser_yaw});
 }
 
+float RunSimulator::noReturn() const {
+  switch (config_.noise_free ? NoReturn::kInfinity : config_.lidar.no_return) {
+    case NoReturn::kNaN: return std::numeric_limits<float>::quiet_NaN();
+    case NoReturn::kBelowRangeMin: return static_cast<float>(config_.lidar.error_code_range);
+    case NoReturn::kInfinity: break;
+  }
+  return std::numeric_limits<float>::infinity();
+}
+
+RunSimulator::Echo RunSimulator::traceBeam(const Pose2D& l, double angle, const std::vector<Disc>& discs,
+                                           std::mt19937_64* rng) const {
+  const LidarEffects& e = config_.lidar;
+  const bool falloff = rng && e.detection_range > 0.0 && e.detection_range > e.rated_range;
+  const double reach = falloff ? std::min(config_.laser.range_max, e.detection_range) : config_.laser.range_max;
+  std::uniform_real_distribution<double> uniform(0.0, 1.0);
+  const double dx = std::cos(angle), dy = std::sin(angle);
+  Echo echo;
+  double cos_incidence = 1.0;
+  if (mesh_) {
+    const double origin[3] = {l.x, l.y, config_.floor_z + config_.laser_z};
+    const double dir[3] = {dx, dy, 0.0};
+    double t_near = 0.0;
+    for (int surfaces = 0; surfaces < 16; ++surfaces) {
+      const MeshHit h = mesh_->cast(origin, dir, t_near, reach);
+      if (!h.hit) break;
+      if (h.surface == Surface::kGlass && rng) {
+        const double p = e.glass_return_oblique +
+                         (e.glass_return_normal - e.glass_return_oblique) * std::pow(h.cos_incidence, e.glass_lobe_exponent);
+        if (uniform(*rng) >= p) {  // through the pane
+          t_near = h.range + 1e-4;
+          continue;
+        }
+      }
+      echo = {true, h.range};
+      cos_incidence = h.cos_incidence;
+      break;
+    }
+  } else {
+    const RayResult r = caster_->cast(l.x, l.y, angle, reach);
+    if (r.hit()) echo = {true, r.range};
+  }
+  for (const Disc& d : discs) {
+    const double t = rayDiscDistance(l.x, l.y, dx, dy, d);
+    if (t > 0.0 && t <= reach && (!echo.hit || t < echo.range)) {
+      echo = {true, t};
+      cos_incidence = 1.0;  // people are drawn as round and rough: no grazing dropouts
+    }
+  }
+  if (!echo.hit || !rng) return echo;
+  if (e.grazing_dropout_start_deg < 90.0) {
+    const double incidence = std::acos(std::clamp(cos_incidence, 0.0, 1.0)) * 180.0 / M_PI;
+    if (incidence > e.grazing_dropout_start_deg &&
+        uniform(*rng) < (incidence - e.grazing_dropout_start_deg) / (90.0 - e.grazing_dropout_start_deg))
+      return {};
+  }
+  if (falloff && echo.range > e.rated_range &&
+      uniform(*rng) < (echo.range - e.rated_range) / (e.detection_range - e.rated_range))
+    return {};
+  return echo;
+}
+
 std::vector<float> RunSimulator::castScan(const Pose2D& base, const std::vector<Disc>& people) const {
   const Pose2D l = laserPose(base);
-  return laserRanges(caster_.scan(l.x, l.y, l.yaw, config_.laser, people), config_.laser);
+  std::vector<float> out(config_.laser.num_beams, std::numeric_limits<float>::infinity());
+  for (int i = 0; i < config_.laser.num_beams; ++i) {
+    const Echo echo = traceBeam(l, l.yaw + config_.laser.angle(i), people, nullptr);
+    if (echo.hit && echo.range >= config_.laser.range_min && echo.range <= config_.laser.range_max)
+      out[i] = static_cast<float>(echo.range);
+  }
+  return out;
+}
+
+std::vector<float> RunSimulator::simulateScan(const TimedTrajectory& trajectory, double t,
+                                              const std::vector<PersonTrack>& people, uint64_t scan_seed) const {
+  const RunSimulatorConfig& c = config_;
+  const LidarEffects& e = c.lidar;
+  const bool ideal = c.noise_free;
+  std::mt19937_64 rng(scan_seed);
+  std::mt19937_64* effects = ideal ? nullptr : &rng;
+  const double dt = beamTimeIncrement(c);
+  const int n = c.laser.num_beams;
+  std::vector<Echo> echoes(n);
+  if (dt > 0.0) {
+    // The mirror sweeps: every beam from where the laser is when it fires.
+    for (int i = 0; i < n; ++i) {
+      const double ti = t + i * dt;
+      const Pose2D l = laserPose(truthAt(trajectory, ti));
+      echoes[i] = traceBeam(l, l.yaw + c.laser.angle(i), peopleAt(people, ti), effects);
+    }
+  } else {
+    const Pose2D l = laserPose(truthAt(trajectory, t));
+    const std::vector<Disc> discs = peopleAt(people, t);
+    for (int i = 0; i < n; ++i) echoes[i] = traceBeam(l, l.yaw + c.laser.angle(i), discs, effects);
+  }
+  std::uniform_real_distribution<double> uniform(0.0, 1.0);
+  if (!ideal && e.mixed_pixel_probability > 0.0) {
+    // A beam whose footprint straddles a depth edge returns a blend of the two surfaces.
+    const std::vector<Echo> clean = echoes;
+    for (int i = 0; i + 1 < n; ++i) {
+      if (!clean[i].hit || !clean[i + 1].hit) continue;
+      const double near = std::min(clean[i].range, clean[i + 1].range), far = std::max(clean[i].range, clean[i + 1].range);
+      if (far - near <= e.mixed_pixel_min_gap || uniform(rng) >= e.mixed_pixel_probability) continue;
+      const int k = uniform(rng) < 0.5 ? i : i + 1;
+      echoes[k].range = near + uniform(rng) * (far - near);
+    }
+  }
+  std::normal_distribution<double> gauss(0.0, c.range_noise);
+  const float none = noReturn();
+  std::vector<float> out(n, none);
+  for (int i = 0; i < n; ++i) {
+    if (!echoes[i].hit) continue;
+    double r = echoes[i].range;
+    if (!ideal && c.range_noise > 0.0) r += gauss(rng);
+    if (r >= c.laser.range_min && r <= c.laser.range_max) out[i] = static_cast<float>(r);
+  }
+  return out;
 }
 
 SimulatedRun RunSimulator::simulate(const TimedTrajectory& trajectory, const std::vector<PersonTrack>& people) const {
@@ -163,6 +295,14 @@ SimulatedRun RunSimulator::simulate(const TimedTrajectory& trajectory, const std
   if (!(c.scan_rate > 0.0) || !(c.odom_rate > 0.0)) throw std::invalid_argument("sensor rates must be > 0");
   if (c.scan_phase < 0.0) throw std::invalid_argument("the scan phase must be >= 0");
   if (c.range_noise < 0.0) throw std::invalid_argument("the range noise must be >= 0");
+  const LidarEffects& e = c.lidar;
+  for (double p : {e.mixed_pixel_probability, e.glass_return_normal, e.glass_return_oblique})
+    if (!(p >= 0.0 && p <= 1.0)) throw std::invalid_argument("the LiDAR's probabilities must lie in [0, 1]");
+  if (!(e.mixed_pixel_min_gap >= 0.0) || !(e.glass_lobe_exponent >= 0.0) || !(e.grazing_dropout_start_deg >= 0.0))
+    throw std::invalid_argument("mixed-pixel gap, glass lobe and grazing angle must be >= 0");
+  if (e.detection_range > 0.0 && !(e.detection_range > e.rated_range))
+    throw std::invalid_argument("the detection range must exceed the rated range");
+  if (!mesh_ && !grid_) throw std::invalid_argument("no world to cast in");
   if (!(c.noise_step_distance > 0.0) || !(c.noise_step_angle > 0.0))
     throw std::invalid_argument("odometry noise steps must be > 0");
   const double start = trajectory.startTime();
@@ -189,7 +329,7 @@ SimulatedRun RunSimulator::simulate(const TimedTrajectory& trajectory, const std
   for (double t : run.truth_times) {
     const Pose2D p = truthAt(trajectory, t);
     int cx, cy;
-    if (!world_.worldToCell(p.x, p.y, &cx, &cy) || !caster_.isFree(cx, cy))
+    if (grid_ && (!grid_->worldToCell(p.x, p.y, &cx, &cy) || !caster_->isFree(cx, cy)))
       throw std::invalid_argument("the robot would stand in a cell that is not free in the world at t=" +
                                   fmt(t - start) + " s (x=" + fmt(p.x) + ", y=" + fmt(p.y) +
                                   "): the trajectory is not drivable there");
@@ -228,24 +368,10 @@ SimulatedRun RunSimulator::simulate(const TimedTrajectory& trajectory, const std
   }
   if (run.odom.size() > 1) run.twist.back() = run.twist[run.twist.size() - 2];
 
-  // Scans: independent per stamp, so they are cast in parallel.
+  // Scans: independent per stamp (each with its own noise stream), so they are cast in parallel.
   run.scans.resize(run.scan_times.size());
-  const double inf = std::numeric_limits<float>::infinity();
-  parallelFor(run.scan_times.size(), c.threads, [&](size_t i) {
-    const double t = run.scan_times[i];
-    std::vector<float> r = castScan(truthAt(trajectory, t), peopleAt(people, t));
-    if (!c.noise_free && c.range_noise > 0.0) {
-      std::mt19937_64 rng(mix(c.seed, i));
-      std::normal_distribution<double> gauss(0.0, c.range_noise);
-      for (float& v : r) {
-        if (!std::isfinite(v)) continue;
-        const double noisy = v + gauss(rng);
-        v = noisy >= c.laser.range_min && noisy <= c.laser.range_max ? static_cast<float>(noisy)
-                                                                       : static_cast<float>(inf);
-      }
-    }
-    run.scans[i] = std::move(r);
-  });
+  parallelFor(run.scan_times.size(), c.threads,
+              [&](size_t i) { run.scans[i] = simulateScan(trajectory, run.scan_times[i], people, mix(c.seed, i)); });
   return run;
 }
 

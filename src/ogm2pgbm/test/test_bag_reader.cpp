@@ -29,7 +29,7 @@ void writeRun(const std::string& path, bool with_truth) {
     const double t = 100.0 + 0.02 * i;
     w.writeOdometry(ros::Time(t), {1.0, 0.0, 0.5 * 0.02 * i}, 0.0, 0.5);
     if (with_truth) w.writeGroundTruth(ros::Time(t), {3.0, 2.0, 1.0 + 0.5 * 0.02 * i});
-    if (i % 5 == 0) w.writeScan(ros::Time(t), spec, std::vector<float>(11, 2.0f), 0.1);
+    if (i % 5 == 0) w.writeScan(ros::Time(t), spec, std::vector<float>(11, 2.0f), 0.1, 0.0);
   }
   w.close();
 }

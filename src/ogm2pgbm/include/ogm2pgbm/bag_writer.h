@@ -21,12 +21,12 @@ struct BagFrames {
   std::string odom = "odom";
   std::string base = "base_link";
   std::string laser = "laser";
-  // Laser mounting on the base [m, m, rad].
-  double laser_x = 0.0, laser_y = 0.0, laser_yaw = 0.0;
+  // Laser mounting on the base [m, m, rad; m above base_link].
+  double laser_x = 0.0, laser_y = 0.0, laser_yaw = 0.0, laser_z = 0.0;
 };
 
 // Streams messages into `path` through a temporary file renamed on close(), so a failed run leaves no
-// partial bag. Beams without a return are written as +Inf (REP 117).
+// partial bag.
 class SimulatedBagWriter {
  public:
   SimulatedBagWriter(const std::string& path, const BagFrames& frames);
@@ -35,8 +35,10 @@ class SimulatedBagWriter {
   SimulatedBagWriter& operator=(const SimulatedBagWriter&) = delete;
 
   void writeStaticTransforms(const ros::Time& stamp);
-  // `ranges` in beam order; values <= 0 or non-finite mean no return.
-  void writeScan(const ros::Time& stamp, const LaserSpec& spec, const std::vector<float>& ranges, double scan_time);
+  // `ranges` in beam order, written as given. `scan_time`: seconds between scans; `time_increment`: seconds
+  // between beams of a sweep (0: the scan is instantaneous; the stamp is the first beam's time).
+  void writeScan(const ros::Time& stamp, const LaserSpec& spec, const std::vector<float>& ranges, double scan_time,
+                 double time_increment);
   void writeOdometry(const ros::Time& stamp, const Pose2D& odom, double vx, double vyaw);
   void writeGroundTruth(const ros::Time& stamp, const Pose2D& truth);
   void close();

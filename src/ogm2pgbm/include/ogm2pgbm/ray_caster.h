@@ -29,6 +29,10 @@ struct Disc {
   double x = 0.0, y = 0.0, radius = 0.25;
 };
 
+// Distance along the unit direction (dx, dy) from (x, y) to the disc's rim, or -1 when the ray misses it or
+// starts inside it.
+double rayDiscDistance(double x, double y, double dx, double dy, const Disc& disc);
+
 // A 2D laser's beam layout (sensor_msgs/LaserScan conventions: counter-clockwise from angle_min).
 struct LaserSpec {
   int num_beams = 720;

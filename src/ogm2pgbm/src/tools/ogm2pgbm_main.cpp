@@ -88,7 +88,7 @@ void writeBag(const std::string& path, const Ogm2PgbmResult& r, const LaserSpec&
     while (node < r.node_poses.size() && r.node_poses[node] < i) ++node;
     const bool is_node = node < r.node_poses.size() && r.node_poses[node] == i;
     const std::vector<RayResult> rays = is_node ? r.scans[node] : caster.scan(r.poses[i].x, r.poses[i].y, r.poses[i].yaw, spec);
-    bag.writeScan(t, spec, toLaserRanges(rays, spec), 0.0);
+    bag.writeScan(t, spec, toLaserRanges(rays, spec), 0.0, 0.0);
   }
   bag.close();
 }

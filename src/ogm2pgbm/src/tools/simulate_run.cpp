@@ -7,6 +7,7 @@
 #include <fstream>
 #include <iostream>
 #include <map>
+#include <memory>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -21,25 +22,41 @@ using namespace ogm2pgbm;
 
 namespace {
 
-const char* kUsage = R"(usage: simulate_run --world WORLD.yaml --trajectory TRAJ.csv --out RUN.bag [options]
+const char* kUsage = R"(usage: simulate_run (--world WORLD.yaml | --world-mesh WORLD.ply) --trajectory TRAJ.csv --out RUN.bag [options]
 
-Drives a simulated robot along a planned trajectory through an as-built world (a map_server map) and
-writes what its sensors see as a ROS 1 bag: /scan (sensor_msgs/LaserScan, frame laser, +Inf = no return),
-/odom (nav_msgs/Odometry, starting at zero) and /tf (odom -> base_link), /tf_static (base_link -> laser) and /ground_truth
-(geometry_msgs/PoseStamped, frame map). The LiDAR is a Hokuyo UST-10LX (270 deg, 1081 beams, 40 Hz,
-0.06-10 m, Gaussian range noise), cast instantaneously like Gazebo's laser (time_increment 0); odometry runs
-at 50 Hz with drift from Thrun's odometry motion model. Prints a JSON summary on stdout.
+Drives a simulated robot along a planned trajectory through an as-built world and writes what its sensors
+see as a ROS 1 bag: /scan (sensor_msgs/LaserScan, frame laser), /odom (nav_msgs/Odometry, starting at zero)
+and /tf (odom -> base_link), /tf_static (base_link -> laser) and /ground_truth (geometry_msgs/PoseStamped,
+frame map). The world is a map_server map (2D, ray-cast through the grid) or a triangle mesh (3D, ray-cast
+with Embree at the laser's height). The LiDAR is a Hokuyo UST-10LX as urg_node reports it (270 deg, 1081
+beams, 40 Hz, 0.02-30 m in the message, rated to 10 m; Gaussian range noise, mixed pixels at depth edges,
+glass mostly transparent, dropouts at grazing incidence, no return as an error code below range_min, the
+mirror's sweep in time_increment); --sensor ideal gives an instantaneous ideal range finder (0.06-10 m,
+Gaussian noise only, +Inf = no return). Odometry runs at 50 Hz with drift from Thrun's odometry motion model.
+Prints a JSON summary on stdout.
 
 inputs:
-  --world WORLD.yaml         the as-built world the laser sees (map_server yaml)
+  --world WORLD.yaml         the as-built world the laser sees (map_server yaml); with --world-mesh: the
+                             drivable map the robot's poses are checked against (optional)
+  --world-mesh WORLD.ply     a 3D world: binary PLY triangles with a per-face uchar 'surface' (0 opaque, 1 glass)
   --trajectory TRAJ.csv      header t,x,y,yaw then one pose per line [s, m, m, rad], times increasing
   --people PEOPLE.csv        header t,id,x,y,radius: walking people as discs (optional)
   --out RUN.bag              output bag (written through a temporary file)
 
 options:
-  --seed N                   seed of range noise and odometry drift (default 1)
-  --noise-free               exact ranges and odometry
+  --seed N                   seed of range noise, sensor effects and odometry drift (default 1)
+  --noise-free               exact ranges and odometry, no sensor effects
+  --sensor ust10lx|ideal     the sensor model's defaults (default ust10lx); the options below change them
   --range-noise M            range noise standard deviation [m] (default 0.02)
+  --range-limits MIN,MAX     range_min, range_max of the messages [m] (ust10lx: 0.02,30; ideal: 0.06,10)
+  --detection-range R,D      every return up to R m, fewer and fewer up to D m (ust10lx: 10,25; 0,0 = off)
+  --mixed-pixels P           probability of a mixed pixel per depth edge (ust10lx 0.3, ideal 0)
+  --glass-return N,O         probability that glass returns the beam head-on, obliquely (ust10lx 0.8,0.05)
+  --grazing-dropout DEG      dropouts rise from this incidence angle to 90 deg (ust10lx 75; 90 = off)
+  --no-return inf|nan|code   how a beam without return reads (ust10lx: code = 0.001 m, below range_min)
+  --sweep on|off             beams measured one after another over the scan (time_increment) or at once
+  --laser-z M                laser height above base_link [m] (default 0.3; 3D worlds cast at floor + this)
+  --floor-z M                the floor's z in the map frame [m] (default 0)
   --odom-alpha A1,A2,A3,A4   odometry motion model alphas (default 0.03,0.0006,0.02,0.002)
   --odom-step M,RAD          motion increment the alphas apply to (default 0.2,0.2)
   --scan-rate HZ             (default 40)       --odom-rate HZ   (default 50)
@@ -168,6 +185,8 @@ void writeBag(const std::string& path, const SimulatedRun& run, const RunSimulat
   frames.laser_x = c.laser_x;
   frames.laser_y = c.laser_y;
   frames.laser_yaw = c.laser_yaw;
+  frames.laser_z = c.laser_z;
+  const double scan_period = 1.0 / c.scan_rate, time_increment = beamTimeIncrement(c);
   SimulatedBagWriter bag(path, frames);
   bag.writeStaticTransforms(ros::Time(t0 + run.truth_times.front()));
   // Merge the three streams in time order; at equal stamps odometry (and tf) come first.
@@ -184,8 +203,8 @@ void writeBag(const std::string& path, const SimulatedRun& run, const RunSimulat
       bag.writeGroundTruth(ros::Time(t0 + tg), run.truth[j]);
       ++j;
     } else {
-      // scan_time 0 (and so time_increment 0): the scan is instantaneous, as cast.
-      bag.writeScan(ros::Time(t0 + ts), c.laser, run.scans[k], 0.0);
+      // The stamp is the first beam's time; time_increment 0 when the scan was cast at once.
+      bag.writeScan(ros::Time(t0 + ts), c.laser, run.scans[k], scan_period, time_increment);
       ++k;
     }
   }
@@ -195,8 +214,13 @@ void writeBag(const std::string& path, const SimulatedRun& run, const RunSimulat
 }  // namespace
 
 int main(int argc, char** argv) {
-  std::string world_path, trajectory_path, people_path, out;
-  RunSimulatorConfig c;
+  std::string world_path, mesh_path, trajectory_path, people_path, out;
+  // The sensor preset first (it sets the defaults the other options change), then everything else.
+  std::string sensor = "ust10lx";
+  for (int i = 1; i + 1 < argc; ++i)
+    if (std::string(argv[i]) == "--sensor") sensor = argv[i + 1];
+  if (sensor != "ust10lx" && sensor != "ideal") usageError("--sensor expects ust10lx or ideal, got '" + sensor + "'");
+  RunSimulatorConfig c = sensor == "ideal" ? RunSimulatorConfig{} : hokuyoUst10lxRun();
   double start_time = 1.7e9;
   bool quiet = false;
   bool kidnap_skip_given = false;
@@ -210,6 +234,37 @@ int main(int argc, char** argv) {
       std::cout << kUsage;
       return 0;
     } else if (a == "--world") world_path = value();
+    else if (a == "--world-mesh") mesh_path = value();
+    else if (a == "--sensor") value();  // read above
+    else if (a == "--range-limits") {
+      const auto v = numbers(a, value(), 2);
+      if (!(v[0] >= 0.0 && v[1] > v[0])) usageError("--range-limits expects 0 <= MIN < MAX");
+      c.laser.range_min = v[0];
+      c.laser.range_max = v[1];
+    } else if (a == "--detection-range") {
+      const auto v = numbers(a, value(), 2);
+      if (!(v[0] == 0.0 && v[1] == 0.0) && !(v[0] > 0.0 && v[1] > v[0]))
+        usageError("--detection-range expects 0 < R < D (or 0,0 for no falloff)");
+      c.lidar.rated_range = v[0];
+      c.lidar.detection_range = v[1];
+    } else if (a == "--mixed-pixels") c.lidar.mixed_pixel_probability = number(a, value());
+    else if (a == "--glass-return") {
+      const auto v = numbers(a, value(), 2);
+      c.lidar.glass_return_normal = v[0];
+      c.lidar.glass_return_oblique = v[1];
+    } else if (a == "--grazing-dropout") c.lidar.grazing_dropout_start_deg = number(a, value());
+    else if (a == "--no-return") {
+      const std::string v = value();
+      if (v == "inf") c.lidar.no_return = NoReturn::kInfinity;
+      else if (v == "nan") c.lidar.no_return = NoReturn::kNaN;
+      else if (v == "code") c.lidar.no_return = NoReturn::kBelowRangeMin;
+      else usageError("--no-return expects inf, nan or code, got '" + v + "'");
+    } else if (a == "--sweep") {
+      const std::string v = value();
+      if (v != "on" && v != "off") usageError("--sweep expects on or off, got '" + v + "'");
+      c.lidar.sweep = v == "on";
+    } else if (a == "--laser-z") c.laser_z = number(a, value());
+    else if (a == "--floor-z") c.floor_z = number(a, value());
     else if (a == "--trajectory") trajectory_path = value();
     else if (a == "--people") people_path = value();
     else if (a == "--out" || a == "-o") out = value();
@@ -243,7 +298,10 @@ int main(int argc, char** argv) {
     else if (a == "-q" || a == "--quiet") quiet = true;
     else usageError("unknown argument '" + a + "'");
   }
-  if (world_path.empty()) usageError("no world given (--world WORLD.yaml)");
+  if (world_path.empty() && mesh_path.empty()) usageError("no world given (--world WORLD.yaml or --world-mesh WORLD.ply)");
+  for (double p : {c.lidar.mixed_pixel_probability, c.lidar.glass_return_normal, c.lidar.glass_return_oblique})
+    if (!(p >= 0.0 && p <= 1.0)) usageError("--mixed-pixels and --glass-return expect probabilities in [0, 1]");
+  if (!(c.lidar.grazing_dropout_start_deg >= 0.0)) usageError("--grazing-dropout expects an angle >= 0 deg");
   if (trajectory_path.empty()) usageError("no trajectory given (--trajectory TRAJ.csv)");
   if (out.empty()) usageError("no output given (--out RUN.bag)");
   if (c.odometry.alpha1 < 0 || c.odometry.alpha2 < 0 || c.odometry.alpha3 < 0 || c.odometry.alpha4 < 0)
@@ -254,24 +312,50 @@ int main(int argc, char** argv) {
 
   const auto wall_start = std::chrono::steady_clock::now();
   bim_map_server::OccupancyMap world;
-  try {
-    world = bim_map_server::loadMap(world_path);
-  } catch (const bim_map_server::MapLoadError& e) {
-    fail(e.what());
+  if (!world_path.empty()) {
+    try {
+      world = bim_map_server::loadMap(world_path);
+    } catch (const bim_map_server::MapLoadError& e) {
+      fail(e.what());
+    }
   }
+  std::unique_ptr<MeshWorld> mesh;
+  if (!mesh_path.empty()) {
+    try {
+      mesh = std::make_unique<MeshWorld>(MeshWorld::loadPly(mesh_path));
+    } catch (const MeshLoadError& e) {
+      fail(e.what());
+    }
+    if (mesh->triangleCount() == 0) fail(mesh_path + ": the mesh has no triangles");
+    const double z = c.floor_z + c.laser_z;
+    if (z < mesh->zMin() || z > mesh->zMax())
+      fail(mesh_path + ": the laser's plane z = " + std::to_string(z) + " m misses the mesh (z " +
+           std::to_string(mesh->zMin()) + " .. " + std::to_string(mesh->zMax()) + " m): check --floor-z / --laser-z");
+  }
+  const std::string world_name = mesh ? mesh_path : world_path;
   const TimedTrajectory trajectory = readTrajectory(trajectory_path);
   const std::vector<PersonTrack> people = people_path.empty() ? std::vector<PersonTrack>{} : readPeople(people_path);
-  if (!quiet)
-    std::cerr << "[simulate_run] " << world_path << ": " << world.width << " x " << world.height << " cells at "
-              << world.resolution << " m; " << trajectory.samples().size() << " trajectory poses over "
-              << trajectory.endTime() - trajectory.startTime() << " s; " << people.size() << " people\n";
+  if (!quiet) {
+    if (mesh)
+      std::cerr << "[simulate_run] " << mesh_path << ": " << mesh->triangleCount() << " triangles ("
+                << mesh->count(Surface::kGlass) << " glass), laser plane at z = " << c.floor_z + c.laser_z << " m";
+    else
+      std::cerr << "[simulate_run] " << world_path << ": " << world.width << " x " << world.height << " cells at "
+                << world.resolution << " m";
+    std::cerr << "; " << trajectory.samples().size() << " trajectory poses over "
+              << trajectory.endTime() - trajectory.startTime() << " s; " << people.size() << " people; sensor "
+              << sensor << "\n";
+  }
 
   SimulatedRun run;
   const auto sim_start = std::chrono::steady_clock::now();
+  const auto simulator = [&]() {
+    return mesh ? RunSimulator(*mesh, c, world_path.empty() ? nullptr : &world) : RunSimulator(world, c);
+  };
   try {
-    run = RunSimulator(world, c).simulate(trajectory, people);
+    run = simulator().simulate(trajectory, people);
   } catch (const std::invalid_argument& e) {
-    fail(trajectory_path + " in " + world_path + ": " + e.what());
+    fail(trajectory_path + " in " + world_name + ": " + e.what());
   }
   const double sim_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - sim_start).count();
   try {
@@ -285,17 +369,20 @@ int main(int argc, char** argv) {
   const Rigid3 anchor = Rigid3::from2D(run.truth.front().x, run.truth.front().y, run.truth.front().yaw);
   const Pose2D& o = run.odom.back();
   const Rigid3 dead_reckoning = anchor * Rigid3::from2D(o.x, o.y, o.yaw);
-  const Pose2D truth_end = RunSimulator(world, c).truthAt(trajectory, run.odom_times.back());
+  const Pose2D truth_end = simulator().truthAt(trajectory, run.odom_times.back());
   const double drift = std::hypot(dead_reckoning.translation.x() - truth_end.x,
                                   dead_reckoning.translation.y() - truth_end.y);
   std::printf(
       "{\"bag\": %s, \"bag_bytes\": %ju, \"duration_s\": %.3f, \"scans\": %zu, \"odometry\": %zu, "
       "\"ground_truth\": %zu, \"people\": %zu, \"path_length_m\": %.3f, \"odom_end_error_m\": %.4f, "
       "\"simulation_wall_s\": %.3f, \"wall_s\": %.3f, \"speed\": %.2f, \"seed\": %ju, \"noise_free\": %s, "
-      "\"kidnap_at\": %.3f, \"kidnap_skip\": %.3f}\n",
+      "\"kidnap_at\": %.3f, \"kidnap_skip\": %.3f, \"world_model\": \"%s\", \"sensor\": \"%s\", "
+      "\"time_increment\": %.9g, \"range_min\": %g, \"range_max\": %g, \"triangles\": %zu, \"glass_triangles\": %zu}\n",
       jsonString(out).c_str(), static_cast<uintmax_t>(fs::file_size(out)), duration, run.scan_times.size(), run.odom_times.size(),
       run.truth_times.size(), people.size(), run.path_length, drift, sim_seconds, wall, duration / wall,
-      static_cast<uintmax_t>(c.seed), c.noise_free ? "true" : "false", c.kidnap.at, c.kidnap.skip);
+      static_cast<uintmax_t>(c.seed), c.noise_free ? "true" : "false", c.kidnap.at, c.kidnap.skip,
+      mesh ? "mesh" : "raster", sensor.c_str(), beamTimeIncrement(c), c.laser.range_min, c.laser.range_max,
+      mesh ? mesh->triangleCount() : size_t{0}, mesh ? mesh->count(Surface::kGlass) : size_t{0});
   if (!quiet)
     std::cerr << "[simulate_run] wrote " << out << ": " << duration << " s simulated in " << wall << " s ("
               << duration / wall << "x real time)\n";
