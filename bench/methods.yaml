@@ -3,6 +3,8 @@
 # {x0} {y0} {yaw0} the sequence's first ground-truth pose, {seed} {run} {sequence} {bench} {workspace}.
 # A method whose required package is not installed (rospack find fails) or whose launch file is missing is
 # skipped with the reason in results.md.
+# replay: the same method in-process (no ROS master), reading the sequence's bag ({bag}) and writing what the
+# nodelet would publish to {estimates}; bench/run --runner replay (the default) uses it where it is given.
 methods:
   odometry:
     kind: offline
@@ -11,7 +13,7 @@ methods:
 
   amcl_like:
     kind: tracking
-    description: our GMCL nodelet as a plain particle filter (self-adaptive, optimal and intelligent filters off), started at the true pose
+    description: our GMCL nodelet configured as AMCL's defaults (likelihood field with AMCL's z weights and 2 m search, laser_max_beams 30, 500-5000 particles; self-adaptive, optimal and intelligent filters off), started at the true pose
     requires: [gmcl_handoff]
     launch: gmcl_handoff gmcl.launch
     args:
@@ -24,8 +26,11 @@ methods:
       use_ser: false
       use_optimal: false
       use_intelligent: false
+      params: "{bench}/amcl_defaults.yaml"
     estimate: {topic: /gmcl_pose}
     stochastic: true
+    replay: gmcl_handoff/gmcl_replay --bag {bag} --map {map} --seed {seed} --estimates {estimates}
+      --set use_ser=false --set use_optimal=false --set use_intelligent=false --params {bench}/amcl_defaults.yaml
 
   gmcl:
     kind: tracking
@@ -35,15 +40,19 @@ methods:
     args: {map: "{map}", initial_pose_x: "{x0}", initial_pose_y: "{y0}", initial_pose_a: "{yaw0}", scan: /scan, use_sim_time: true}
     estimate: {topic: /gmcl_pose}
     stochastic: true
+    replay: gmcl_handoff/gmcl_replay --bag {bag} --map {map} --seed {seed} --estimates {estimates}
 
   amcl_like_global:
     kind: global
     description: the plain particle filter, global localization (no initial pose)
     requires: [gmcl_handoff]
     launch: gmcl_handoff gmcl.launch
-    args: {map: "{map}", global: true, scan: /scan, use_sim_time: true, use_ser: false, use_optimal: false, use_intelligent: false}
+    args: {map: "{map}", global: true, scan: /scan, use_sim_time: true, use_ser: false, use_optimal: false, use_intelligent: false,
+           params: "{bench}/amcl_defaults.yaml"}
     estimate: {topic: /gmcl_pose}
     stochastic: true
+    replay: gmcl_handoff/gmcl_replay --bag {bag} --map {map} --global --seed {seed} --estimates {estimates}
+      --set use_ser=false --set use_optimal=false --set use_intelligent=false --params {bench}/amcl_defaults.yaml
 
   gmcl_global:
     kind: global
@@ -53,6 +62,7 @@ methods:
     args: {map: "{map}", global: true, scan: /scan, use_sim_time: true}
     estimate: {topic: /gmcl_pose}
     stochastic: true
+    replay: gmcl_handoff/gmcl_replay --bag {bag} --map {map} --global --seed {seed} --estimates {estimates}
 
   graph_localizer:
     kind: tracking
@@ -62,6 +72,7 @@ methods:
     args: {pbstream: "{pbstream}", initial_pose_x: "{x0}", initial_pose_y: "{y0}", initial_pose_a: "{yaw0}", scan: /scan, use_sim_time: true}
     estimate: {topic: /graph_pose}
     stochastic: false
+    replay: graph_localizer/graph_localizer_replay --bag {bag} --pbstream {pbstream} --estimates {estimates}
 
   graph_localizer_global:
     kind: global
@@ -71,6 +82,7 @@ methods:
     args: {pbstream: "{pbstream}", scan: /scan, use_sim_time: true}
     estimate: {topic: /graph_pose}
     stochastic: false
+    replay: graph_localizer/graph_localizer_replay --bag {bag} --pbstream {pbstream} --global --estimates {estimates}
 
   full_system:
     kind: global

@@ -144,3 +144,20 @@ def rasterize_polygon(grid: GridMap, polygon) -> np.ndarray:
         if len(pts) > 1:
             cv2.fillPoly(mask, pts[1:], 0, lineType=cv2.LINE_8, shift=4)
     return mask.astype(bool)
+
+
+def rasterize_window(grid: GridMap, polygon, pad: int = 1) -> tuple[tuple[slice, slice], np.ndarray]:
+    """rasterize_polygon on the polygon's bounding box only (plus `pad` cells): (rows, cols) slices into the
+    grid and the mask there. Same cells, without a full-size mask per polygon."""
+    if polygon.is_empty:
+        return (slice(0, 0), slice(0, 0)), np.zeros((0, 0), bool)
+    minx, miny, maxx, maxy = polygon.bounds
+    res = grid.resolution
+    c0 = max(0, int(math.floor((minx - grid.origin[0]) / res)) - pad)
+    c1 = min(grid.width, int(math.ceil((maxx - grid.origin[0]) / res)) + pad + 1)
+    r0 = max(0, int(math.floor((miny - grid.origin[1]) / res)) - pad)
+    r1 = min(grid.height, int(math.ceil((maxy - grid.origin[1]) / res)) + pad + 1)
+    if c1 <= c0 or r1 <= r0:
+        return (slice(0, 0), slice(0, 0)), np.zeros((0, 0), bool)
+    sub = GridMap(np.zeros((r1 - r0, c1 - c0), np.int8), res, (grid.origin[0] + c0 * res, grid.origin[1] + r0 * res))
+    return (slice(r0, r1), slice(c0, c1)), rasterize_polygon(sub, polygon)

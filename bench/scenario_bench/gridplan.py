@@ -92,6 +92,12 @@ class GridPlanner:
     def from_index(self, i: int) -> tuple[int, int]:
         return divmod(int(i), self.feasible.shape[1])
 
+    def components(self) -> np.ndarray:
+        """Per cell index: the connected part of the drivable graph it belongs to (infeasible cells are
+        parts of their own)."""
+        from scipy.sparse.csgraph import connected_components
+        return connected_components(self._graph, directed=False)[1]
+
     def shortest_paths(self, sources: list[tuple[int, int]]):
         """Distances and predecessors from each source (one row each)."""
         idx = [self.index(s) for s in sources]

@@ -41,6 +41,9 @@ class Method:
     play_topics: list[str] = field(default_factory=lambda: list(DEFAULT_PLAY_TOPICS))
     ready_topic: str = "/scan"          # playback starts once a node subscribes to it
     startup_timeout: float = 60.0       # s
+    # The same method in-process, without ROS: a command that reads the sequence's bag ({bag}) and writes its
+    # estimates to {estimates} (graph_localizer_replay / gmcl_replay --estimates: what the nodelet publishes).
+    replay: list[str] = field(default_factory=list)
 
     def unavailable(self, values: dict) -> str | None:
         """Why the method cannot run here (None when it can)."""
@@ -63,8 +66,14 @@ class Method:
         return cmd
 
     def needs(self, placeholder: str) -> bool:
-        text = " ".join(list(self.launch) + [str(v) for v in self.args.values()])
+        text = " ".join(list(self.launch) + [str(v) for v in self.args.values()] + list(self.replay))
         return "{" + placeholder + "}" in text
+
+    def replay_command(self, values: dict) -> list[str]:
+        """The replay's command line; its first word is `PACKAGE/EXECUTABLE` (found like rosrun)."""
+        from .ros_tools import find_executable
+        pkg, exe = self.replay[0].split("/", 1)
+        return [find_executable(pkg, exe)] + [expand(x, values) for x in self.replay[1:]]
 
 
 _PLACEHOLDER = re.compile(r"\{([a-z0-9_]+)\}")
@@ -92,7 +101,7 @@ def load_registry(path: str) -> dict[str, Method]:
         raise RegistryError(f"{path}: expected a mapping 'methods: {{name: {{kind: ..., ...}}}}'")
     methods = {}
     known = {"kind", "description", "estimator", "launch", "args", "estimate", "stochastic", "requires",
-             "package_path", "play_topics", "ready_topic", "startup_timeout"}
+             "package_path", "play_topics", "ready_topic", "startup_timeout", "replay"}
     for name, e in doc["methods"].items():
         where = f"{path}: method '{name}'"
         if not isinstance(e, dict):
@@ -136,5 +145,11 @@ def load_registry(path: str) -> dict[str, Method]:
             m.play_topics = [str(x) for x in (e.get("play_topics") or DEFAULT_PLAY_TOPICS)]
             m.ready_topic = str(e.get("ready_topic", "/scan"))
             m.startup_timeout = float(e.get("startup_timeout", 60.0))
+            replay = e.get("replay")
+            if replay is not None:
+                replay = replay.split() if isinstance(replay, str) else [str(x) for x in replay]
+                if not replay or "/" not in replay[0]:
+                    raise RegistryError(f"{where}: replay must start with PACKAGE/EXECUTABLE")
+                m.replay = replay
         methods[m.name] = m
     return methods

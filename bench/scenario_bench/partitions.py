@@ -105,7 +105,7 @@ def shift_wall(world: GridMap, pair: WallPair, offset: float) -> dict:
     world.cells[build_mask] = OCCUPIED
     return {"change": "shifted", "rooms": [pair.a.room, pair.b.room], "offset_m": round(float(offset), 4),
             "face_a": [pair.a.p0.tolist(), pair.a.p1.tolist()], "normal_a": pair.a.normal.tolist(),
-            "extent": [float(s0), float(s1)]}
+            "extent": [float(s0), float(s1)], "thickness_m": round(pair.thickness, 3)}
 
 
 def remove_wall(world: GridMap, pair: WallPair) -> dict:
@@ -146,4 +146,4 @@ def add_partition(world: GridMap, face: Face, rng: np.random.Generator, thicknes
         world.cells[mask] = OCCUPIED
     return {"change": "added", "rooms": [face.room, face.neighbour], "face": [face.p0.tolist(), face.p1.tolist()],
             "normal": face.normal.tolist(), "thickness_m": thickness,
-            "doorway": [door_at, door_at + door_width]}
+            "doorway": [door_at, door_at + door_width], "span": [float(s0), float(s1)]}

@@ -45,6 +45,21 @@ def _cell_std(rows: list[RunRow]) -> str:
     return f"±{np.std([r.rmse_trans_cm for r in ok]):.2f} / ±{np.std([r.rmse_rot_deg for r in ok]):.2f}"
 
 
+def _mean(rows, attr):
+    v = [getattr(r, attr) for r in rows if not math.isnan(getattr(r, attr))]
+    return float(np.mean(v)) if v else math.nan
+
+
+def _cell_beyond(rows: list[RunRow]) -> str:
+    ok = [r for r in rows if r.status == "ok" and not math.isnan(r.rmse_trans_cm)]
+    if not ok:
+        return ""
+    inside = _mean(ok, "inside_95")
+    return (f"{_mean(ok, 'p95_trans_cm'):.1f} | {_mean(ok, 'max_trans_cm'):.1f} | {_mean(ok, 'over_10cm_s'):.1f} | "
+            f"{_mean(ok, 'over_20cm_s'):.1f} | " + ("–" if math.isnan(inside) else f"{100 * inside:.0f} %") +
+            f" | {_fmt(_mean(ok, 'confidently_wrong_s'), 1)}")
+
+
 def _cell_global(rows: list[RunRow]) -> str:
     if not rows:
         return ""
@@ -70,6 +85,9 @@ def write_results(path: str, ctx: dict, rows: list[RunRow], methods: list, seque
     L.append("")
     L.append(f"`{ctx['command']}`")
     L.append("")
+    L.append(f"World model {ctx.get('world_model', 'raster')}, LiDAR model {ctx.get('sensor', 'ideal')}, runner "
+             f"{ctx.get('runner', 'ros')}.")
+    L.append("")
     L.append(f"Seed {ctx['seed']}, {ctx['duration']:.0f} s per sequence, playback rate {ctx['rate']}, "
              f"runs per sequence: {ctx['runs']} for stochastic methods, 1 for deterministic ones. Metric definitions: "
              "bench/README.md (APE without alignment; converged = within 0.5 m for 2 s; global localization "
@@ -86,6 +104,21 @@ def write_results(path: str, ctx: dict, rows: list[RunRow], methods: list, seque
         if m.name in skipped:
             continue
         L.append(f"| {m.name} | {m.kind} | " + " | ".join(_cell_tracking(by.get((m.name, s), [])) for s in names) + " |")
+    L.append("")
+    L.append("## Beyond RMSE: p95 / max error [cm], seconds more than 10 / 20 cm off, covariance honesty")
+    L.append("")
+    L.append("Means over runs. Inside 95 %: share of estimates whose error lies inside the reported 95 % ellipse "
+             "(honest: 90-98 %); confidently wrong: seconds more than 10 cm off while the reported sigma is below 2 cm.")
+    L.append("")
+    L.append("| method | sequence | p95 [cm] | max [cm] | s > 10 cm | s > 20 cm | inside 95 % | confidently wrong [s] |")
+    L.append("|---|---|---|---|---|---|---|---|")
+    for m in methods:
+        if m.name in skipped or m.kind == "offline":
+            continue
+        for s_ in names:
+            cell = _cell_beyond(by.get((m.name, s_), []))
+            if cell:
+                L.append(f"| {m.name} | {s_} | {cell} |")
     stoch = [m for m in methods if m.stochastic and m.name not in skipped]
     if stoch and ctx["runs"] > 1:
         L.append("")
@@ -152,5 +185,99 @@ def write_results(path: str, ctx: dict, rows: list[RunRow], methods: list, seque
         for title, rel in plots.items():
             L.append(f"![{title}]({rel})")
             L.append("")
+    with open(path, "w") as f:
+        f.write("\n".join(L).rstrip() + "\n")
+
+
+SCENARIOS = ("S1", "S2", "S3")
+
+
+def _pool(rows: list[RunRow]) -> dict:
+    """Pooled figures over runs: RMSE over all estimates (from each run's RMSE and estimate count), the means
+    of the per-run p95 and seconds, the worst max, the estimate-weighted honesty."""
+    ok = [r for r in rows if r.status == "ok" and not math.isnan(r.rmse_trans_cm) and r.estimates > 0]
+    if not ok:
+        return {}
+    n = np.array([r.estimates for r in ok], float)
+    w = n / n.sum()
+    inside = [(r.inside_95, r.estimates) for r in ok if not math.isnan(r.inside_95)]
+    return {
+        "runs": len(rows), "ok": len(ok),
+        "rmse_t": math.sqrt(float(np.sum(w * np.array([r.rmse_trans_cm for r in ok]) ** 2))),
+        "rmse_r": math.sqrt(float(np.sum(w * np.array([r.rmse_rot_deg for r in ok]) ** 2))),
+        "p95": _mean(ok, "p95_trans_cm"), "max": max(r.max_trans_cm for r in ok),
+        "o10": float(np.sum([r.over_10cm_s for r in ok if not math.isnan(r.over_10cm_s)])),
+        "o20": float(np.sum([r.over_20cm_s for r in ok if not math.isnan(r.over_20cm_s)])),
+        "inside": (sum(v * k for v, k in inside) / sum(k for _, k in inside)) if inside else math.nan,
+        "wrong": float(np.sum([r.confidently_wrong_s for r in ok if not math.isnan(r.confidently_wrong_s)])),
+    }
+
+
+def _pooled_line(name: str, p: dict) -> str:
+    if not p:
+        return f"| {name} | failed | | | | | | |"
+    inside = "–" if math.isnan(p["inside"]) else f"{100 * p['inside']:.0f} %"
+    failed = "" if p["ok"] == p["runs"] else f" ({p['runs'] - p['ok']} failed)"
+    return (f"| {name} | {p['rmse_t']:.2f} / {p['rmse_r']:.2f}{failed} | {p['p95']:.1f} | {p['max']:.1f} | "
+            f"{p['o10']:.1f} | {p['o20']:.1f} | {inside} | {p['wrong']:.1f} |")
+
+
+def write_pooled(path: str, ctx: dict, results: list, methods: list, sequences: list[str]) -> None:
+    """DIR/results.md of a many-building run: pooled per scenario and method, then per building."""
+    rows = [r for res in results for r in res.rows]
+    tracking = [m for m in methods if m.kind != "offline" and any(r.method == m.name for r in rows)]
+    L = [f"# Scenario bench: {ctx['split']} set, {len(results)} buildings", "",
+         f"`{ctx['command']}`", "",
+         f"World model {ctx['world_model']}, LiDAR {ctx['sensor']}, runner {ctx['runner']}; seed {ctx['seed']}, "
+         f"{ctx['duration']:.0f} s per sequence, {ctx['runs']} run(s) per stochastic method; synthetic office seeds "
+         f"{', '.join(map(str, ctx['office_seeds'])) or 'none'}; wall time {ctx['wall_s'] / 60:.1f} min. Each "
+         "building's own results.md is in its folder.", "",
+         "Buildings: " + ", ".join(f"[{res.building}]({res.building.replace('/', '_').replace(' ', '_')}/results.md)"
+                                   for res in results), ""]
+    L += ["## Tracking, pooled over the buildings", "",
+          "RMSE over every estimate of every run (cm / deg); p95: mean of the runs' 95th percentiles; max: the worst "
+          "run's; seconds off and confidently wrong: summed over the runs; inside 95 %: share of estimates inside "
+          "their reported 95 % ellipse (honest: 90-98 %).", ""]
+    for scen in SCENARIOS:
+        seqs = [s for s in sequences if s.startswith(scen)]
+        if not seqs:
+            continue
+        L += [f"### {scen} ({', '.join(seqs)})", "",
+              "| method | RMSE [cm / deg] | p95 [cm] | max [cm] | s > 10 cm | s > 20 cm | inside 95 % | confidently wrong [s] |",
+              "|---|---|---|---|---|---|---|---|"]
+        for m in tracking:
+            L.append(_pooled_line(m.name, _pool([r for r in rows if r.method == m.name and r.sequence in seqs])))
+        L.append("")
+    L += ["## Per building: translational RMSE [cm] (S1 / S2 / S3, pooled over -1 and -2)", "",
+          "| building | " + " | ".join(m.name for m in tracking) + " |", "|---|" + "---|" * len(tracking)]
+    for res in results:
+        cells = []
+        for m in tracking:
+            parts = []
+            for scen in SCENARIOS:
+                p = _pool([r for r in res.rows if r.method == m.name and r.sequence.startswith(scen)])
+                parts.append(f"{p['rmse_t']:.1f}" if p else "–")
+            cells.append(" / ".join(parts))
+        L.append(f"| {res.building} | " + " | ".join(cells) + " |")
+    glob = [m for m in methods if m.kind == "global" and any(r.method == m.name for r in rows)]
+    if glob:
+        L += ["", "## Global localization, pooled", "",
+              "| method | scenario | converged | median / p90 time [s] | first hand-off > 0.5 m off |", "|---|---|---|---|---|"]
+        for m in glob:
+            for scen in SCENARIOS:
+                rs = [r for r in rows if r.method == m.name and r.sequence.startswith(scen)]
+                if not rs:
+                    continue
+                good = [r.convergence_time_s for r in rs if r.converged == "yes"]
+                ho = [r for r in rs if not math.isnan(r.handoff_error_m)]
+                t = f"{np.median(good):.1f} / {np.percentile(good, 90):.1f}" if good else "–"
+                L.append(f"| {m.name} | {scen} | {len(good)}/{len(rs)} | {t} | "
+                         f"{sum(r.handoff_error_m > 0.5 for r in ho)}/{len(ho)} |")
+    L += ["", "## Cost", "",
+          "| building | sequences | bags [MB] | simulation [s] | setup [s] | wall [s] |", "|---|---|---|---|---|---|"]
+    for res in results:
+        mb = sum(s.summary.get("bag_bytes", 0) for s in res.sequences.values()) / 1e6
+        sim = sum(0.0 if s.reused else s.summary.get("call_wall_s", 0.0) for s in res.sequences.values())
+        L.append(f"| {res.building} | {len(res.sequences)} | {mb:.0f} | {sim:.0f} | {res.setup_s:.0f} | {res.wall_s:.0f} |")
     with open(path, "w") as f:
         f.write("\n".join(L).rstrip() + "\n")

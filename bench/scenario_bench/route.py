@@ -221,15 +221,22 @@ def plan_route(planner: GridPlanner, rooms: list[Room], cfg: RouteConfig, rng: n
                 if f.neighbour in links:
                     links[f.neighbour] += 1
         start_room = max(links, key=lambda i: (links[i], rooms[i].area))
-    all_goals = sorted({g for sets in pools.values() for gs in sets for g in gs})
-    dist, pred = planner.shortest_paths(all_goals)
-    gidx = {g: i for i, g in enumerate(all_goals)}
+    # Shortest paths from a goal on demand (a tour of a large storey visits few of its rooms' goals).
+    rows: dict[tuple[int, int], tuple[np.ndarray, np.ndarray]] = {}
+
+    def row(a):
+        if a not in rows:
+            dist, pred = planner.shortest_paths([a])
+            rows[a] = (dist[0], pred[0])
+        return rows[a]
 
     def d(a, b):
-        return dist[gidx[a], planner.index(b)]
+        return row(a)[0][planner.index(b)]
+    component = planner.components()
+
     def reach(i):
-        h = pools[i][0][0]
-        return [j for j in pools if all(np.isfinite(d(h, g)) for gs in pools[j] for g in gs)]
+        h = component[planner.index(pools[i][0][0])]
+        return [j for j in pools if all(component[planner.index(g)] == h for gs in pools[j] for g in gs)]
     # A storey may fall apart into parts the robot cannot drive between (two flats): tour the part with the
     # most floor, starting in its best-connected room.
     parts = {i: reach(i) for i in pools}
@@ -248,7 +255,7 @@ def plan_route(planner: GridPlanner, rooms: list[Room], cfg: RouteConfig, rng: n
     loops = 0
 
     def extend(a, b):
-        seg = planner.path(pred[gidx[a]], a, b)
+        seg = planner.path(row(a)[1], a, b)
         pts.extend((seg[1:] if pts else seg).tolist())
         return float(np.sum(np.hypot(*np.diff(seg, axis=0).T))) if len(seg) > 1 else 0.0
     length = 0.0

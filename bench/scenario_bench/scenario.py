@@ -20,7 +20,7 @@ from shapely.ops import unary_union
 from . import furniture, partitions
 from .furniture import Furnisher, Piece
 from .gridplan import GridPlanner, PlanningError
-from .grid import FREE, GridMap
+from .grid import FREE, OCCUPIED, GridMap
 from .rooms import EXTERIOR, PARTITION, Face, Room, find_rooms, point_in_room
 from .route import Route, RouteConfig, check_drivable, plan_route
 from .storey import Storey
@@ -40,6 +40,7 @@ class ScenarioConfig:
     s3_removed_partitions: int = 2     # S3: partitions missing on top of S2's removed one
     clutter_density: float = 0.8       # S3: debris pieces per m² of floor (as many as fit off the route)
     door_keepout: float = 0.8          # m around doors kept free of furniture
+    laser_height: float = 0.3          # m above the floor: where the raster worlds are cut from the solids
     route: RouteConfig = field(default_factory=RouteConfig)
 
 
@@ -102,16 +103,25 @@ def _copy_faces(rooms: list[Room]) -> dict[int, list[Face]]:
                       for f in r.faces if f.kind in (EXTERIOR, PARTITION)] for r in rooms}
 
 
-def build_scenarios(storey: Storey, cfg: ScenarioConfig, log=print) -> ScenarioSet:
+def build_scenarios(storey: Storey, cfg: ScenarioConfig, log=print, obstacles=None) -> ScenarioSet:
+    """The three worlds and the route. `obstacles(grid)`, if given, returns what the building holds beyond
+    its design map (the IFC's furniture, say) on the world's grid: (cells the LiDAR sees at its height,
+    cells the robot cannot drive through); S1 starts with them."""
     res = cfg.world_resolution or storey.grid.resolution / 2
     design = storey.grid.resampled(res)
     rooms = find_rooms(storey, design)
     if not rooms:
         raise PlanningError(f"{storey.yaml_path}: no rooms (the sidecar has no usable spaces)")
-    s1 = World("S1", design.copy(), design.cells != FREE)
+    s1_grid = design.copy()
+    footprint = np.zeros(design.cells.shape, bool)
+    if obstacles is not None:
+        seen, footprint = obstacles(design)
+        s1_grid.cells[seen & (s1_grid.cells == FREE)] = OCCUPIED
+    s1_blocked = (design.cells != FREE) | footprint
+    s1 = World("S1", s1_grid, s1_blocked)
 
     # --- S2: wall changes, then furniture.
-    s2_grid = design.copy()
+    s2_grid = s1_grid.copy()
     changes = []
     pairs = partitions.partition_pairs(rooms, min_length=1.5)
     rng = stream_rng(cfg.seed, "walls")
@@ -163,7 +173,9 @@ def build_scenarios(storey: Storey, cfg: ScenarioConfig, log=print) -> ScenarioS
         anchors.append(doorway_anchor)
     keepout = unary_union(zones + doorway_zone) if zones or doorway_zone else Point(1e9, 1e9).buffer(0.1)
     rr = cfg.route.robot_radius
-    furn = Furnisher(s2_grid, rooms, keepout, anchors, robot_radius=rr, clearance_margin=cfg.route.margin)
+    furn = Furnisher(s2_grid, rooms, keepout, anchors, robot_radius=rr, clearance_margin=cfg.route.margin,
+                     blocked=footprint | (s2_grid.cells != FREE), section_height=cfg.laser_height,
+                     detail_rng=stream_rng(cfg.seed, "furniture-3d"))
     coverage = furniture.furnish_walls(furn, faces, cfg.wall_coverage, stream_rng(cfg.seed, "walls-furniture"))
     furniture.furnish_free(furn, stream_rng(cfg.seed, "free-furniture"))
     s2 = World("S2", s2_grid, furn.blocked, list(furn.pieces), changes, coverage)
@@ -189,7 +201,8 @@ def build_scenarios(storey: Storey, cfg: ScenarioConfig, log=print) -> ScenarioS
     corridor = LineString(np.stack([route.x, route.y], axis=1)).buffer(rr + cfg.route.margin + 0.1)
     keep3 = unary_union([keepout, corridor])
     furn3 = Furnisher(s3_grid, rooms, keep3, anchors, robot_radius=rr, clearance_margin=cfg.route.margin,
-                      blocked=s3_blocked, pieces=list(s2.pieces))
+                      blocked=s3_blocked, pieces=list(s2.pieces), section_height=cfg.laser_height,
+                      detail_rng=stream_rng(cfg.seed, "clutter-3d"))
     n_clutter = furniture.scatter_clutter(furn3, cfg.clutter_density, stream_rng(cfg.seed, "clutter"))
     s3 = World("S3", s3_grid, furn3.blocked, list(furn3.pieces), s3_changes, coverage)
     log(f"[bench] worlds: S2 {len(s2.pieces)} pieces of furniture, {len(changes)} wall changes; "

@@ -13,11 +13,13 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 
 from . import people as people_mod
-from .grid import save_map
+from .grid import FREE, OCCUPIED, save_map
 from .render import render_worlds
 from .scenario import ScenarioConfig, ScenarioSet, build_scenarios, stream_rng
 from .simulate import SimOptions, simulate_run
 from .storey import Storey
+
+WORLD_MODELS = ("ifc3d", "raster")
 
 SEQUENCES = ("S1-1", "S1-2", "S2-1", "S2-2", "S3-1", "S3-2")
 
@@ -36,6 +38,7 @@ class Sequence:
     design_yaml: str
     summary: dict = field(default_factory=dict)   # simulate_run's, plus generation facts
     reused: bool = False
+    world_mesh: str | None = None   # the 3D world (ifc3d), else the laser saw world_yaml
 
 
 def parse_names(spec: str | None) -> list[str]:
@@ -69,10 +72,32 @@ def _kidnap_skip(route, at: float, min_skip: float = 10.0, distance: float = 3.0
     raise SequenceError(f"no kidnapping target {distance} m away after t={at} s along the route")
 
 
+@dataclass
+class WorldOptions:
+    model: str = "ifc3d"             # ifc3d: the IFC's triangles in 3D; raster: the design map's cells
+    closed_doors: float = 0.0        # ifc3d: share of the doors the route does not use that are closed
+
+
 def generate(out_dir: str, storey: Storey, names: list[str], cfg: ScenarioConfig, sim: SimOptions,
              people_cfg: people_mod.PeopleConfig | None = None, regenerate: bool = False,
-             log=print) -> tuple[ScenarioSet, dict[str, Sequence]]:
+             log=print, world: WorldOptions | None = None) -> tuple[ScenarioSet, dict[str, Sequence]]:
     people_cfg = people_cfg or people_mod.PeopleConfig()
+    world = world or WorldOptions()
+    if world.model not in WORLD_MODELS:
+        raise SequenceError(f"unknown world model '{world.model}' (choose from {', '.join(WORLD_MODELS)})")
+    ifc = None
+    if world.model == "ifc3d":
+        from .ifc_world import IfcWorldError, load_storey_world
+        from .world3d import obstacle_masks
+        if not storey.ifc_path or not os.path.isfile(storey.ifc_path):
+            raise SequenceError(f"{storey.yaml_path}: the 3D world model needs the storey's IFC (the sidecar names "
+                                f"{storey.ifc_path or 'none'}); use --world-model raster for a map without one")
+        try:
+            ifc = load_storey_world(storey.ifc_path, storey.floor_z, os.path.join(out_dir, "cache"))
+        except IfcWorldError as e:
+            raise SequenceError(str(e)) from None
+        cfg = replace(cfg, laser_height=sim.laser_z)
+        sim = replace(sim, floor_z=storey.floor_z)
     worlds_dir = os.path.join(out_dir, "worlds")
     seq_dir = os.path.join(out_dir, "seq")
     os.makedirs(worlds_dir, exist_ok=True)
@@ -83,7 +108,8 @@ def generate(out_dir: str, storey: Storey, names: list[str], cfg: ScenarioConfig
         # Plan long enough to jump ahead; the trajectory is cut to duration + jump below.
         planned = replace(cfg, route=replace(cfg.route, duration=cfg.route.duration + 60.0))
     t0 = time.monotonic()
-    scen = build_scenarios(storey, planned, log=log)
+    scen = build_scenarios(storey, planned, log=log,
+                           obstacles=obstacle_masks(ifc, sim.laser_z) if ifc is not None else None)
     route = scen.route
     if kidnap:
         if not 0 < sim.kidnap_at < cfg.route.duration:
@@ -98,11 +124,37 @@ def generate(out_dir: str, storey: Storey, names: list[str], cfg: ScenarioConfig
         log(f"[bench] note: not reachable from the route's part of the storey (left out): {', '.join(route.left_out)}")
     route_csv = os.path.join(worlds_dir, "route.csv")
     route.write_csv(route_csv)
+    meshes, worlds3d = {}, None
+    if ifc is not None:
+        from .world3d import build_worlds, doors_off_route, footprint_mask, section_mask
+        off = doors_off_route(ifc, np.stack([route.x, route.y], axis=1))
+        rng = stream_rng(cfg.seed, "closed-doors")
+        closed = sorted(int(d) for d in rng.permutation(off)[:int(round(world.closed_doors * len(off)))]) if off else []
+        for d in closed:  # closed doors: walls for the people and the pictures too
+            door = ifc.doors[d]
+            for w in scen.worlds.values():
+                w.grid.cells[section_mask(door, w.grid, storey.floor_z + sim.laser_z) & (w.grid.cells == FREE)] = OCCUPIED
+                w.blocked |= footprint_mask(door, w.grid, storey.floor_z)
+        worlds3d = build_worlds(ifc, scen, closed)
+        for name, m in worlds3d.meshes.items():
+            meshes[name] = os.path.join(worlds_dir, name + ".ply")
+            m.write_ply(meshes[name])
+        log(f"[bench] 3D worlds from {storey.ifc_path}: " + ", ".join(
+            f"{n} {c['triangles']} triangles ({c['glass_triangles']} glass, {c['ifc_furniture']} IFC furniture)"
+            for n, c in worlds3d.counts.items()) + f"; {len(closed)} of {len(ifc.doors)} doors closed")
     yamls = {}
     for name, w in scen.worlds.items():
         yamls[name] = save_map(w.grid, os.path.join(worlds_dir, name))
         with open(os.path.join(worlds_dir, name + ".json"), "w") as f:
-            json.dump(w.describe(scen.rooms), f, indent=1)
+            d = w.describe(scen.rooms)
+            d["world_model"] = world.model
+            if worlds3d is not None:
+                d["mesh"] = os.path.basename(meshes[name])
+                d["mesh_counts"] = worlds3d.counts[name]
+                d["closed_doors"] = worlds3d.closed_doors
+                d["ifc_elements"] = ifc.element_counts
+                d["ifc_glass_elements"] = ifc.glass_by_role
+            json.dump(d, f, indent=1)
     tracks, people_csv = {}, {}
     for name, w in scen.worlds.items():
         if f"{name}-2" not in names:
@@ -117,14 +169,14 @@ def generate(out_dir: str, storey: Storey, names: list[str], cfg: ScenarioConfig
 
     sequences = {}
     for name in names:
-        world = name[:2]
+        wname = name[:2]
         with_people = name.endswith("-2")
         bag = os.path.join(seq_dir, name + ".bag")
         meta_path = os.path.join(seq_dir, name + ".json")
-        # v2: /tf_static recorded latched (bags of v1 are simulated again)
-        key = _digest(yamls[world], os.path.splitext(yamls[world])[0] + ".pgm", route_csv,
-                      people_csv.get(world) if with_people else None, sim.args(), "simulate_run v2")
-        seq = Sequence(name, world, with_people, bag, yamls[world], storey.yaml_path)
+        # v3: the sensor model's effects, 3D worlds (bags of v2 are simulated again)
+        key = _digest(yamls[wname], os.path.splitext(yamls[wname])[0] + ".pgm", meshes.get(wname), route_csv,
+                      people_csv.get(wname) if with_people else None, sim.args(), "simulate_run v3")
+        seq = Sequence(name, wname, with_people, bag, yamls[wname], storey.yaml_path, world_mesh=meshes.get(wname))
         if not regenerate and os.path.isfile(bag) and os.path.isfile(meta_path):
             with open(meta_path) as f:
                 meta = json.load(f)
@@ -133,17 +185,17 @@ def generate(out_dir: str, storey: Storey, names: list[str], cfg: ScenarioConfig
                 sequences[name] = seq
                 log(f"[bench] {name}: reusing {bag}")
                 continue
-        log(f"[bench] {name}: simulating {cfg.route.duration:.0f} s in {world}"
+        log(f"[bench] {name}: simulating {cfg.route.duration:.0f} s in {wname} ({world.model})"
             f"{' (kidnapped at %.0f s)' % sim.kidnap_at if kidnap else ''}"
-            f"{' with %d walking people' % len(np.unique(tracks[world]['id'])) if with_people else ''} ...")
-        summary = simulate_run(yamls[world], route_csv, bag, sim, people_csv.get(world) if with_people else None,
-                               timeout=60.0 + 2.0 * route.duration)
+            f"{' with %d walking people' % len(np.unique(tracks[wname]['id'])) if with_people else ''} ...")
+        summary = simulate_run(yamls[wname], route_csv, bag, sim, people_csv.get(wname) if with_people else None,
+                               timeout=60.0 + 2.0 * route.duration, world_mesh=meshes.get(wname))
         summary.update({
             "route_length_m": round(route.length, 2), "route_mean_speed": round(float(route.speeds().mean()), 3),
             "route_max_speed": round(float(route.speeds().max()), 3), "route_stops": route.stops,
             "rooms_visited": route.rooms_visited,
-            "people": int(len(np.unique(tracks[world]["id"]))) if with_people else 0,
-            "closest_person_m": round(people_mod.closest_approach(tracks[world], route), 3) if with_people else None,
+            "people": int(len(np.unique(tracks[wname]["id"]))) if with_people else 0,
+            "closest_person_m": round(people_mod.closest_approach(tracks[wname], route), 3) if with_people else None,
         })
         with open(meta_path, "w") as f:
             json.dump({"key": key, "summary": summary}, f, indent=1)

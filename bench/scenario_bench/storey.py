@@ -48,6 +48,9 @@ class Storey:
     grid: GridMap
     spaces: list[Space] = field(default_factory=list)
     doors: list[Door] = field(default_factory=list)
+    ifc_path: str | None = None     # the model the map was made of (the sidecar says)
+    floor_z: float = 0.0            # m: the storey's floor in the map frame (the cut plane minus its height)
+    cut_height: float = 0.3         # m above the floor the design map was cut at
 
     def pbstream(self, quiet: bool = True) -> str:
         """The pose-graph map of the as-designed map (`ogm2pgbm MAP.yaml -o MAP.pbstream`), cached beside it."""
@@ -88,6 +91,12 @@ def load_storey(yaml_path: str, sidecar_path: str | None = None, model: str = ""
         except (OSError, json.JSONDecodeError) as e:
             raise StoreyError(f"{sidecar_path}: cannot read the ifc2ogm sidecar: {e}") from None
         storey.name = storey.name or (side.get("storey") or {}).get("name") or ""
+        cut = side.get("cut") or {}
+        if cut.get("plane_point") is not None and cut.get("height") is not None:
+            storey.cut_height = float(cut["height"])
+            storey.floor_z = float(cut["plane_point"][2]) - storey.cut_height
+        if side.get("ifc"):
+            storey.ifc_path = str(side["ifc"])
         for s in side.get("spaces", []):
             poly = _polygon(s["polygon"], f"space {s.get('name')}", sidecar_path)
             if poly.area > 0.5:
@@ -101,7 +110,39 @@ def load_storey(yaml_path: str, sidecar_path: str | None = None, model: str = ""
             poly = _polygon(d["polygon"], f"door {d.get('name')}", sidecar_path)
             if not poly.is_empty:
                 storey.doors.append(Door(str(d.get("name") or ""), poly))
+        if not storey.spaces:
+            storey.spaces = rooms_from_map(grid, storey.doors)
     return storey
+
+
+def rooms_from_map(grid: GridMap, doors: list[Door], min_area: float = 2.0) -> list[Space]:
+    """Rooms of a storey whose IFC has no IfcSpace: the free space with the doors closed, split into its
+    connected parts. A part narrower than 2.4 m on average and at least 6 m long is a corridor."""
+    import cv2
+    import numpy as np
+    from .grid import rasterize_polygon
+
+    closed = grid.free().copy()
+    for d in doors:
+        closed &= ~rasterize_polygon(grid, d.polygon.buffer(0.05))
+    n, labels, stats, _ = cv2.connectedComponentsWithStats(closed.astype(np.uint8), connectivity=4)
+    res = grid.resolution
+    out = []
+    for i in range(1, n):
+        area = stats[i, cv2.CC_STAT_AREA] * res * res
+        if area < min_area:
+            continue
+        mask = (labels == i).astype(np.uint8)
+        contours, _ = cv2.findContours(mask, cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_SIMPLE)
+        c = max(contours, key=cv2.contourArea)[:, 0, :].astype(float)
+        xy = np.stack([grid.origin[0] + (c[:, 0] + 0.5) * res, grid.origin[1] + (c[:, 1] + 0.5) * res], axis=1)
+        poly = _polygon(xy, f"room {i}", "the map").buffer(res / 2)
+        if poly.geom_type != "Polygon":
+            poly = max(getattr(poly, "geoms", [poly]), key=lambda g: g.area)
+        width = 4.0 * float(cv2.distanceTransform(mask, cv2.DIST_L2, 5)[mask > 0].mean()) * res
+        kind = "Corridor" if width <= 2.4 and area / max(width, 1e-6) >= 6.0 else "Room"
+        out.append(Space(f"{kind} {len(out) + 1}", "", poly))
+    return out
 
 
 def _file_digest(path: str) -> str:

@@ -21,6 +21,8 @@ class Traj2D:
     x: np.ndarray
     y: np.ndarray
     yaw: np.ndarray
+    cov: np.ndarray | None = None      # (N, 3, 3) reported covariance of x, y, yaw, when the estimate has one
+    handoff: np.ndarray | None = None  # (N,) bool: a hand-off went out with this estimate (GMCL)
 
     def __len__(self):
         return len(self.t)
@@ -38,7 +40,9 @@ class Traj2D:
         return PoseTrajectory3D(positions_xyz=xyz, orientations_quat_wxyz=quat, timestamps=self.t.copy())
 
     def select(self, mask) -> "Traj2D":
-        return Traj2D(self.t[mask], self.x[mask], self.y[mask], self.yaw[mask])
+        return Traj2D(self.t[mask], self.x[mask], self.y[mask], self.yaw[mask],
+                      None if self.cov is None else self.cov[mask],
+                      None if self.handoff is None else self.handoff[mask])
 
     def at(self, times: np.ndarray) -> "Traj2D":
         """Interpolated at `times` (which must lie within the trajectory's span): position linearly,
@@ -79,6 +83,53 @@ def read_topic(bag: str, topic: str) -> Traj2D:
     if traj.num_poses == 0:
         raise TrajectoryError(f"{bag}: no messages on {topic}")
     return Traj2D.from_evo(traj)
+
+
+def read_estimates_csv(path: str) -> Traj2D:
+    """The estimates a replay tool wrote (graph_localizer_replay / gmcl_replay --estimates): stamp, x, y, yaw,
+    the covariance's six entries and, from GMCL, the hand-off flag; a `run` column keeps run 0."""
+    import csv
+    try:
+        with open(path, newline="") as f:
+            rows = list(csv.DictReader(f))
+    except OSError as e:
+        raise TrajectoryError(f"{path}: cannot read the estimates: {e.strerror}") from None
+    if rows and "run" in rows[0]:
+        rows = [r for r in rows if r["run"] == "0"]
+    if not rows:
+        raise TrajectoryError(f"{path}: no estimates")
+    try:
+        a = {k: np.array([float(r[k]) for r in rows]) for k in ("stamp", "x", "y", "yaw", "cov_xx", "cov_xy",
+                                                                "cov_xa", "cov_yy", "cov_ya", "cov_aa")}
+    except (KeyError, ValueError) as e:
+        raise TrajectoryError(f"{path}: not an estimates file ({e})") from None
+    cov = np.empty((len(rows), 3, 3))
+    for (i, j), k in {(0, 0): "cov_xx", (0, 1): "cov_xy", (0, 2): "cov_xa", (1, 1): "cov_yy", (1, 2): "cov_ya",
+                      (2, 2): "cov_aa"}.items():
+        cov[:, i, j] = cov[:, j, i] = a[k]
+    handoff = np.array([r.get("handoff", "0") in ("1", "true") for r in rows]) if "handoff" in rows[0] else None
+    order = np.argsort(a["stamp"], kind="stable")
+    return Traj2D(a["stamp"][order], a["x"][order], a["y"][order], a["yaw"][order], cov[order],
+                  None if handoff is None else handoff[order])
+
+
+def read_pose_covariance(bag: str, topic: str) -> np.ndarray | None:
+    """(N, 3, 3) covariances of a PoseWithCovarianceStamped topic in stamp order, or None for other types."""
+    out, stamps = [], []
+    with Reader(bag) as reader:
+        conns = [c for c in reader.connections if c.topic == topic]
+        if not conns or conns[0].msgtype != "geometry_msgs/msg/PoseWithCovarianceStamped":
+            return None
+        store = typestore_for(reader)
+        for conn, _, raw in reader.messages(connections=conns):
+            msg = store.deserialize_ros1(raw, conn.msgtype)
+            c = np.asarray(msg.pose.covariance, float).reshape(6, 6)
+            idx = [0, 1, 5]
+            out.append(c[np.ix_(idx, idx)])
+            stamps.append(msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9)
+    if not out:
+        return None
+    return np.asarray(out)[np.argsort(stamps, kind="stable")]
 
 
 def typestore_for(reader: Reader):

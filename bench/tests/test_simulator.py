@@ -77,7 +77,7 @@ def s2_run(scen, tmp_path_factory):
             f.write("%.4f,%d,%.6f,%.6f,%.3f\n" % (tracks["t"][i], tracks["id"][i], tracks["x"][i], tracks["y"][i],
                                                    tracks["radius"][i]))
     bag = str(d / "run.bag")
-    summary = simulate_run_t(yaml_path, traj, bag, SimOptions(noise_free=True), people_csv)
+    summary = simulate_run_t(yaml_path, traj, bag, SimOptions(noise_free=True, sensor="ideal"), people_csv)
     return {"world": world.grid, "bag": bag, "summary": summary, "people": tracks, "traj": traj, "yaml": yaml_path,
             "dir": d}
 
@@ -181,7 +181,7 @@ def test_odometry_drift_through_the_tool_matches_the_configured_noise(tmp_path):
     alpha2, alpha3 = 0.0006, 0.02
     ends = []
     for seed in range(1, 41):
-        opt = SimOptions(seed=seed, odom_alpha=(0.0, alpha2, alpha3, 0.0))
+        opt = SimOptions(seed=seed, odom_alpha=(0.0, alpha2, alpha3, 0.0), sensor="ideal")
         simulate_run_t(world, traj, str(tmp_path / "run.bag"), opt)
         ends.append(_end_pose(str(tmp_path / "run.bag")))
     ends = np.array(ends)
@@ -191,7 +191,7 @@ def test_odometry_drift_through_the_tool_matches_the_configured_noise(tmp_path):
     # 40 samples estimate a standard deviation within about 11 % (1 sigma): 35 % is 3 sigma.
     assert along == pytest.approx(math.sqrt(n * alpha3) * L, rel=0.35)
     assert heading == pytest.approx(math.sqrt(2 * n * alpha2) * L, rel=0.35)
-    exact = SimOptions(noise_free=True)
+    exact = SimOptions(noise_free=True, sensor="ideal")
     simulate_run_t(world, traj, str(tmp_path / "exact.bag"), exact)
     x, y, a = _end_pose(str(tmp_path / "exact.bag"))
     assert (x, y, a) == (pytest.approx(11.0, abs=1e-6), pytest.approx(0.0, abs=1e-9), pytest.approx(0.0, abs=1e-9))
@@ -199,7 +199,7 @@ def test_odometry_drift_through_the_tool_matches_the_configured_noise(tmp_path):
 
 def test_range_noise_has_the_configured_spread(s2_run, tmp_path):
     noisy = str(tmp_path / "noisy.bag")
-    simulate_run_t(s2_run["yaml"], s2_run["traj"], noisy, SimOptions(range_noise=0.02, seed=5))
+    simulate_run_t(s2_run["yaml"], s2_run["traj"], noisy, SimOptions(range_noise=0.02, seed=5, sensor="ideal"))
     a = np.array([s[2].ranges for s in read_bag(s2_run["bag"])["scan"]], float)
     b = np.array([s[2].ranges for s in read_bag(noisy)["scan"]], float)
     # The noisy run has no people: where none stood both see the same walls; beams that differ by more than
@@ -216,7 +216,7 @@ def test_kidnapping_moves_the_truth_but_not_the_odometry(tmp_path):
     traj = str(tmp_path / "line.csv")
     _straight(traj, speed=1.0, duration=12.0)
     bag = str(tmp_path / "kidnap.bag")
-    summary = simulate_run_t(world, traj, bag, SimOptions(noise_free=True, kidnap_at=4.0, kidnap_skip=6.0))
+    summary = simulate_run_t(world, traj, bag, SimOptions(noise_free=True, kidnap_at=4.0, kidnap_skip=6.0, sensor="ideal"))
     assert summary["duration_s"] == pytest.approx(6.0)
     data = read_bag(bag)
     gt = sorted(((k[0] - T0) + k[1] * 1e-9, v.pose.position.x) for k, v in data["gt"].items())

@@ -12,6 +12,7 @@ file(MAKE_DIRECTORY ${CMAKE_BINARY_DIR}/devel/lib/python3/dist-packages)
 find_package(catkin REQUIRED COMPONENTS bim_map_server ogm2pgbm graph_localizer roscpp nodelet pluginlib tf2
   tf2_ros tf2_geometry_msgs tf2_msgs nav_msgs sensor_msgs geometry_msgs visualization_msgs std_srvs rosbag)
 find_package(MRPT 2.5 REQUIRED COMPONENTS maps slam ros1bridge)
+find_package(yaml-cpp REQUIRED)  # gmcl_replay --params
 find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc)  # the beam model's distance field; ogm2pgbm's planner types (simulation)
 
 # The neighbours' catkin variables also carry their ROS dependencies; the core takes only their ROS-free
@@ -77,7 +78,7 @@ target_compile_definitions(gmcl_benchmark PRIVATE GMCL_SHARED_DATA_DIR="${CMAKE_
 # localization over many seeds).
 add_executable(gmcl_replay src/tools/gmcl_replay.cpp)
 target_include_directories(gmcl_replay PRIVATE ${catkin_INCLUDE_DIRS})
-target_link_libraries(gmcl_replay gmcl_handoff_core ${catkin_LIBRARIES})
+target_link_libraries(gmcl_replay gmcl_handoff_core ${catkin_LIBRARIES} yaml-cpp)
 
 install(TARGETS gmcl_benchmark gmcl_replay RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
 install(TARGETS gmcl_handoff_core gmcl_handoff_nodelet

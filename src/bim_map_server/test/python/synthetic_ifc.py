@@ -67,81 +67,9 @@ def _corridor_outline():
     ]
 
 
-class _Builder:
-    def __init__(self):
-        import ifcopenshell.api.aggregate
-        import ifcopenshell.api.context
-        import ifcopenshell.api.project
-        import ifcopenshell.api.root
-        import ifcopenshell.api.unit
-
-        api = ifcopenshell.api
-        self.api = api
-        self.f = api.project.create_file(version="IFC4")
-        project = api.root.create_entity(self.f, ifc_class="IfcProject", name="Synthetic")
-        api.unit.assign_unit(self.f, units=[api.unit.add_si_unit(self.f, unit_type="LENGTHUNIT")])
-        model = api.context.add_context(self.f, context_type="Model")
-        self.body = api.context.add_context(
-            self.f, context_type="Model", context_identifier="Body", target_view="MODEL_VIEW", parent=model
-        )
-        self.site = api.root.create_entity(self.f, ifc_class="IfcSite", name="Site")
-        self.building = api.root.create_entity(self.f, ifc_class="IfcBuilding", name="Building")
-        api.aggregate.assign_object(self.f, products=[self.site], relating_object=project)
-        api.aggregate.assign_object(self.f, products=[self.building], relating_object=self.site)
-
-    def storey(self, name, elevation):
-        storey = self.api.root.create_entity(self.f, ifc_class="IfcBuildingStorey", name=name)
-        storey.Elevation = elevation
-        self.place(storey, _translation(0, 0, elevation))
-        self.api.aggregate.assign_object(self.f, products=[storey], relating_object=self.building)
-        return storey
-
-    def place(self, product, matrix):
-        import ifcopenshell.api.geometry
-
-        self.api.geometry.edit_object_placement(self.f, product=product, matrix=matrix)
-
-    def _point_list_curve(self, points, segments):
-        f = self.f
-        point_list = f.createIfcCartesianPointList2D([tuple(map(float, p)) for p in points])
-        return f.createIfcIndexedPolyCurve(point_list, segments, False)
-
-    def polygon_curve(self, points):
-        count = len(points)
-        segments = [self.f.createIfcLineIndex((i + 1, (i + 1) % count + 1)) for i in range(count)]
-        return self._point_list_curve(points, segments)
-
-    def extrusion(self, curve, z0, depth):
-        f = self.f
-        profile = f.createIfcArbitraryClosedProfileDef("AREA", None, curve)
-        position = f.createIfcAxis2Placement3D(f.createIfcCartesianPoint((0.0, 0.0, float(z0))))
-        return f.createIfcExtrudedAreaSolid(profile, position, f.createIfcDirection((0.0, 0.0, 1.0)), float(depth))
-
-    def element(self, ifc_class, name, container, solid, matrix, **attributes):
-        import ifcopenshell.api.geometry
-        import ifcopenshell.api.spatial
-
-        element = self.api.root.create_entity(self.f, ifc_class=ifc_class, name=name, **attributes)
-        representation = self.f.createIfcShapeRepresentation(self.body, "Body", "SweptSolid", [solid])
-        self.place(element, matrix)
-        self.api.geometry.assign_representation(self.f, product=element, representation=representation)
-        if container is not None:
-            if ifc_class == "IfcSpace":
-                self.api.aggregate.assign_object(self.f, products=[element], relating_object=container)
-            else:
-                self.api.spatial.assign_container(self.f, products=[element], relating_structure=container)
-        return element
-
-    def box(self, ifc_class, name, container, rect, z0, z1, **attributes):
-        xmin, ymin, xmax, ymax = rect
-        curve = self.polygon_curve([(xmin, ymin), (xmax, ymin), (xmax, ymax), (xmin, ymax)])
-        return self.element(ifc_class, name, container, self.extrusion(curve, 0.0, z1 - z0), _translation(0, 0, z0), **attributes)
-
-
-def _translation(x, y, z):
-    matrix = np.eye(4)
-    matrix[:3, 3] = (x, y, z)
-    return matrix
+# The one IFC writer of the project (also behind the bench's generated offices).
+from bim_map_server.ifc_builder import IfcBuilder as _Builder  # noqa: E402
+from bim_map_server.ifc_builder import translation as _translation  # noqa: E402
 
 
 def _curved_wall_curve(builder):
@@ -159,7 +87,7 @@ def _curved_wall_curve(builder):
         f.createIfcArcIndex((4, 5, 6)),
         f.createIfcLineIndex((6, 1)),
     ]
-    return builder._point_list_curve(points, segments)
+    return builder.point_list_curve(points, segments)
 
 
 def build_synthetic_building(path):

@@ -18,6 +18,8 @@
 #include <string>
 #include <vector>
 
+#include <yaml-cpp/yaml.h>
+
 #include "bim_map_server/map_io.h"
 #include "gmcl_handoff/config_reader.h"
 #include "gmcl_handoff/gmcl_filter.h"
@@ -48,7 +50,7 @@ struct Update {
   TPose2D pose;
   double err_trans = 0.0, err_rot = 0.0;  // m, rad
   double score = 0.0, consistency = 0.0;
-  double cov_xx = 0.0, cov_yy = 0.0, cov_aa = 0.0;
+  double cov_xx = 0.0, cov_yy = 0.0, cov_aa = 0.0, cov_xy = 0.0, cov_xa = 0.0, cov_ya = 0.0;
   bool handoff = false;
 };
 
@@ -105,6 +107,7 @@ RunResult run(const ogm2pgbm::RecordedRun& rec, const bim_map_server::OccupancyM
     u.score = e.match_score;
     u.consistency = e.consistency;
     u.cov_xx = e.cov(0, 0), u.cov_yy = e.cov(1, 1), u.cov_aa = e.cov(2, 2);
+    u.cov_xy = e.cov(0, 1), u.cov_xa = e.cov(0, 2), u.cov_ya = e.cov(1, 2);
     u.handoff = monitor.onEstimate(t, e.cov, e.match_score);
     if (u.handoff && out.handoffs++ == 0) out.handoff_time = t - t0, out.handoff_error = et;
     out.history.push_back(u);
@@ -137,13 +140,17 @@ double convergenceTime(const RunResult& r) {
 int usage(const char* why) {
   std::fprintf(stderr,
                "%s\nusage: gmcl_replay --bag BAG --map MAP.yaml [--global [--until-converged]] [--runs N] [--seed S]\n"
-               "                   [--set name=value ...] [--csv FILE] [--scan /scan] [--odom /odom]\n"
+               "                   [--set name=value ...] [--params FILE.yaml] [--csv FILE] [--estimates FILE]\n"
+               "                   [--scan /scan] [--odom /odom]\n"
                "                   [--truth /ground_truth]\n"
                "  Tracking (default): starts at the bag's first true pose; prints RMSE per run.\n"
                "  --global: global localization; prints success, convergence and hand-off times.\n"
                "  --until-converged: with --global, end each run once it converged (2 s within 0.5 m) and handed off\n"
                "    (the RMSE then covers only that stretch).\n"
-               "  --set: any GMCL parameter of README.md (e.g. --set use_ser=false --set max_particles=3000).\n",
+               "  --set: any GMCL parameter of README.md (e.g. --set use_ser=false --set max_particles=3000).\n"
+               "  --params: a yaml of GMCL parameters (name: value, as the launch file's params:=); --set wins.\n"
+               "  --estimates: every filter update's estimate as gmcl_pose carries it (stamp, pose, covariance and\n"
+               "  whether a hand-off went out), for the bench.\n",
                why);
   return 2;
 }
@@ -151,7 +158,7 @@ int usage(const char* why) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  std::string bag_path, map_path, csv_path;
+  std::string bag_path, map_path, csv_path, estimates_path, params_path;
   ogm2pgbm::RecordedRunTopics topics;
   bool global = false, until_converged = false;
   int runs = 1;
@@ -171,6 +178,8 @@ int main(int argc, char** argv) {
       else if (a == "--runs") runs = std::stoi(value());
       else if (a == "--seed") seed = static_cast<unsigned>(std::stoul(value()));
       else if (a == "--csv") csv_path = value();
+      else if (a == "--estimates") estimates_path = value();
+      else if (a == "--params") params_path = value();
       else if (a == "--scan") topics.scan = value();
       else if (a == "--odom") topics.odom = value();
       else if (a == "--truth") topics.truth = value();
@@ -184,6 +193,21 @@ int main(int argc, char** argv) {
     }
   }
   if (bag_path.empty() || map_path.empty()) return usage("--bag and --map are required");
+  if (!params_path.empty()) {
+    // The yaml a launch file's params:= would load: name: value pairs; an explicit --set wins.
+    try {
+      const YAML::Node doc = YAML::LoadFile(params_path);
+      if (!doc.IsMap()) throw YAML::Exception(YAML::Mark::null_mark(), "expected a mapping name: value");
+      for (const auto& kv : doc) {
+        if (!kv.second.IsScalar())
+          throw YAML::Exception(kv.second.Mark(), "the value of " + kv.first.as<std::string>() + " is not a scalar");
+        sets.emplace(kv.first.as<std::string>(), kv.second.as<std::string>());
+      }
+    } catch (const YAML::Exception& e) {
+      std::fprintf(stderr, "gmcl_replay: %s: %s\n", params_path.c_str(), e.what());
+      return 2;
+    }
+  }
   if (runs < 1) return usage("--runs must be at least 1");
 
   GmclConfig base;
@@ -227,6 +251,17 @@ int main(int argc, char** argv) {
     }
     csv << "run,t,x,y,yaw,err_trans_m,err_rot_deg,match_score,consistency,cov_xx,cov_yy,cov_aa,handoff\n";
   }
+  std::ofstream estimates;
+  if (!estimates_path.empty()) {
+    estimates.open(estimates_path);
+    if (!estimates) {
+      std::fprintf(stderr, "gmcl_replay: cannot write %s\n", estimates_path.c_str());
+      return 1;
+    }
+    estimates << "run,stamp,x,y,yaw,cov_xx,cov_xy,cov_xa,cov_yy,cov_ya,cov_aa,handoff\n";
+    estimates.precision(17);  // stamps of 1.7e9 s to the microsecond
+  }
+  const double first_stamp = rec.scans.front().header.stamp.toSec();
   std::vector<double> conv_times, handoff_times, rmse_t, rmse_r, cpu_per_update;
   int successes = 0, wrong_handoffs = 0;
   for (int k = 0; k < runs; ++k) {
@@ -240,6 +275,11 @@ int main(int argc, char** argv) {
         csv << k << ',' << u.t << ',' << u.pose.x << ',' << u.pose.y << ',' << u.pose.phi << ',' << u.err_trans << ','
             << u.err_rot * 180.0 / M_PI << ',' << u.score << ',' << u.consistency << ',' << u.cov_xx << ',' << u.cov_yy
             << ',' << u.cov_aa << ',' << u.handoff << '\n';
+    for (const Update& u : r.history)
+      if (estimates)
+        estimates << k << ',' << first_stamp + u.t << ',' << u.pose.x << ',' << u.pose.y << ',' << u.pose.phi << ','
+                  << u.cov_xx << ',' << u.cov_xy << ',' << u.cov_xa << ',' << u.cov_yy << ',' << u.cov_ya << ','
+                  << u.cov_aa << ',' << u.handoff << '\n';
     if (!r.history.empty()) cpu_per_update.push_back(r.cpu_seconds / r.history.size());
     const double tc = global ? convergenceTime(r) : 0.0;
     const bool ok = global ? (tc >= 0.0 && tc <= 0.95 * duration) : true;

@@ -49,6 +49,10 @@ class ElementMesh:
     triangles: np.ndarray  # (M, 3) int64
     storey_entity_id: Optional[int]  # storey found through containment / aggregation, if any
     semantic_kind: Optional[str] = None  # IfcDoor, IfcWindow or IfcSpace for elements named on the map
+    # The surface styles of the element's representation items: per triangle an index into `styles`, each
+    # (name, transparency 0..1 or None when the style does not say). Glass is told apart by these.
+    face_styles: Optional[np.ndarray] = None
+    styles: Optional[list] = None
 
     @property
     def zmin(self):
@@ -198,6 +202,23 @@ def is_excluded(element, exclude):
     return any(element.is_a(name) for name in exclude)
 
 
+def _styles(geometry, triangle_count):
+    """Per-triangle style indices and the styles' (name, transparency), or (None, None) when unavailable."""
+    try:
+        ids = np.asarray(geometry.material_ids, dtype=np.int64)
+        styles = []
+        for material in geometry.materials:
+            transparency = getattr(material, "transparency", None)
+            if transparency is not None and not math.isfinite(transparency):
+                transparency = None
+            styles.append((getattr(material, "name", "") or "", transparency))
+    except (AttributeError, RuntimeError, TypeError):
+        return None, None
+    if len(ids) != triangle_count or (len(ids) and (ids.min() < -1 or ids.max() >= len(styles))):
+        return None, None
+    return ids, styles
+
+
 def extract_meshes(ifc, path, elements: Sequence, progress, threads=1) -> List[ElementMesh]:
     """Triangulates the given elements once, in world coordinates."""
     import ifcopenshell
@@ -228,6 +249,7 @@ def extract_meshes(ifc, path, elements: Sequence, progress, threads=1) -> List[E
             geometry = shape.geometry
             vertices = np.array(ifcopenshell.util.shape.get_vertices(geometry), dtype=np.float64)
             triangles = np.asarray(geometry.faces, dtype=np.int64).reshape(-1, 3)
+            face_styles, styles = _styles(geometry, len(triangles))
             if len(triangles) and len(vertices):
                 meshes.append(
                     ElementMesh(
@@ -238,6 +260,8 @@ def extract_meshes(ifc, path, elements: Sequence, progress, threads=1) -> List[E
                         vertices=vertices,
                         triangles=triangles,
                         storey_entity_id=containing_storey(element),
+                        face_styles=face_styles,
+                        styles=styles,
                     )
                 )
             if not iterator.next():
