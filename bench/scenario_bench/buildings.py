@@ -7,8 +7,9 @@ one per seed), split into a tuning set and a report set.
   (`--office-seeds` repeats a report). A change to a localizer counts when it improves the report set.
 
 A storey is usable when it has at least `MIN_FREE_AREA` of free floor and is not a copy of a lower storey of
-the same model (free space overlapping by more than `DUPLICATE_IOU`: "T.O. floor" levels, mezzanine levels
-cut at the same walls).
+the same model: the same walls (occupied cells overlapping by more than `DUPLICATE_IOU`) around the same free
+space (likewise): "T.O. floor" levels or mezzanines cut through the same walls. Storeys with one outline but
+their own partitions are kept.
 """
 from __future__ import annotations
 
@@ -68,27 +69,26 @@ def usable_storeys(ifc: str, work_dir: str, log=print) -> list[Building]:
         entries = (yaml.safe_load(f) or {}).get("storeys") or []
     del first
     kept, kept_free = [], []
+
+    def iou(a, b):
+        union = float((a | b).sum())
+        return float((a & b).sum()) / union if union > 0 else 0.0
     for e in entries:
         grid = load_map(os.path.join(work_dir, e["map"]))
-        free = grid.free()
+        free, occupied = grid.free(), grid.occupied()
         area = float(free.sum()) * grid.resolution ** 2
         name = str(e.get("name") or e.get("id"))
         if area < MIN_FREE_AREA:
             log(f"[bench] {model}/{name}: not used ({area:.1f} m² free < {MIN_FREE_AREA:g} m²)")
             continue
-        dup = None
-        for other, f2 in kept_free:
-            inter = float((free & f2).sum())
-            union = float((free | f2).sum())
-            if union > 0 and inter / union > DUPLICATE_IOU:
-                dup = other
-                break
+        dup = next((other for other, f2, o2 in kept_free
+                    if iou(free, f2) > DUPLICATE_IOU and iou(occupied, o2) > DUPLICATE_IOU), None)
         if dup is not None:
-            log(f"[bench] {model}/{name}: not used (a copy of {model}/{dup}: free space overlaps by more than "
-                f"{DUPLICATE_IOU:.0%})")
+            log(f"[bench] {model}/{name}: not used (a copy of {model}/{dup}: the same walls around the same free "
+                f"space, more than {DUPLICATE_IOU:.0%} overlap)")
             continue
         kept.append(Building(f"{model}/{name}", ifc=ifc, storey=name))
-        kept_free.append((name, free))
+        kept_free.append((name, free, occupied))
     return kept
 
 

@@ -15,6 +15,7 @@ LocalizerConfig readLocalizerConfig(const bim_map_server::ParameterSource& p) {
   get(p, "max_range", &c.scan.max_range);
   get(p, "voxel_filter_size", &c.scan.voxel_filter_size);
   get(p, "max_points", &c.scan.max_points);
+  get(p, "deskew", &c.scan.deskew);
   get(p, "search_max_points", &c.search_max_points);
   get(p, "truncation", &c.grid.truncation);
   get(p, "likelihood_sigma", &c.grid.likelihood_sigma);

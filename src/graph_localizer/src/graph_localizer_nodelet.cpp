@@ -15,9 +15,11 @@
 #include <tf2_ros/transform_listener.h>
 
 #include <chrono>
+#include <cmath>
 #include <deque>
 #include <memory>
 #include <mutex>
+#include <optional>
 #include <pluginlib/class_list_macros.hpp>
 
 #include "bim_map_server/ros_conversions.h"
@@ -260,7 +262,8 @@ class GraphLocalizerNodelet : public nodelet::Nodelet {
       const sensor_msgs::LaserScan::ConstPtr scan = pending_scans_.front();
       std::string error;
       const bool ready = tf_buffer_->canTransform(odom_frame_, base_frame_, scan->header.stamp, &error) &&
-                         tf_buffer_->canTransform(base_frame_, scan->header.frame_id, scan->header.stamp, &error);
+                         tf_buffer_->canTransform(base_frame_, scan->header.frame_id, scan->header.stamp, &error) &&
+                         (!deskewed(*scan) || tf_buffer_->canTransform(odom_frame_, base_frame_, sweepEnd(*scan), &error));
       if (!ready) {
         const double waited = (pending_scans_.back()->header.stamp - scan->header.stamp).toSec();
         if (waited < scan_tf_timeout_ && pending_scans_.size() < 200) return;
@@ -277,21 +280,33 @@ class GraphLocalizerNodelet : public nodelet::Nodelet {
     }
   }
 
+  // A sweeping laser's scan (time_increment > 0) is deskewed by the odometry over its sweep.
+  bool deskewed(const sensor_msgs::LaserScan& scan) const {
+    return preprocessor_.deskews() && scan.time_increment > 0.0f && scan.ranges.size() > 1 &&
+           std::isfinite(scan.time_increment) && scan.time_increment * scan.ranges.size() < 1.0f;
+  }
+  static ros::Time sweepEnd(const sensor_msgs::LaserScan& scan) {
+    return scan.header.stamp + ros::Duration(static_cast<double>(scan.time_increment) * (scan.ranges.size() - 1));
+  }
+
   void processScan(const sensor_msgs::LaserScan::ConstPtr& scan) {
     const auto t0 = std::chrono::steady_clock::now();
     const ros::Time stamp = scan->header.stamp;
     last_stamp_ = stamp;
     Pose2 laser_in_base, odom;
+    std::optional<SweepMotion> sweep;
     try {
       laser_in_base = toPose2(tf_buffer_->lookupTransform(base_frame_, scan->header.frame_id, stamp).transform);
       odom = toPose2(tf_buffer_->lookupTransform(odom_frame_, base_frame_, stamp).transform);
+      if (deskewed(*scan))
+        sweep = SweepMotion{odom.between(toPose2(tf_buffer_->lookupTransform(odom_frame_, base_frame_, sweepEnd(*scan)).transform))};
     } catch (const tf2::TransformException& e) {
       if (tf_throttle_.due(5.0)) NODELET_WARN("graph_localizer: skipping scan at t=%.3f: %s", stamp.toSec(), e.what());
       return;
     }
     ScanStats stats;
     const auto points = preprocessor_.process(scan->ranges, scan->angle_min, scan->angle_increment, scan->range_min,
-                                              scan->range_max, laser_in_base, &stats);
+                                              scan->range_max, laser_in_base, &stats, sweep ? &*sweep : nullptr);
     if (!stats.bad_geometry.empty()) {
       if (geometry_throttle_.due(5.0))
         NODELET_WARN("graph_localizer: scan at t=%.3f from '%s' skipped: %s", stamp.toSec(), scan->header.frame_id.c_str(),

@@ -14,7 +14,8 @@ namespace graph_localizer {
 
 std::vector<Eigen::Vector2d> ScanPreprocessor::process(const std::vector<float>& ranges, double angle_min,
                                                        double angle_increment, double range_min, double range_max,
-                                                       const Pose2& laser_in_base, ScanStats* stats) const {
+                                                       const Pose2& laser_in_base, ScanStats* stats,
+                                                       const SweepMotion* sweep) const {
   ScanStats s;
   s.beams = ranges.size();
   // A beam layout no laser has (a driver bug, a corrupted message) would put every point at a wrong angle.
@@ -29,6 +30,7 @@ std::vector<Eigen::Vector2d> ScanPreprocessor::process(const std::vector<float>&
   }
   const double lo = std::max(options_.min_range, std::isfinite(range_min) ? range_min : 0.0);
   const double hi = std::min(options_.max_range, std::isfinite(range_max) && range_max > 0 ? range_max : options_.max_range);
+  const bool deskew = options_.deskew && sweep != nullptr;
   pcl::PointCloud<pcl::PointXYZ>::Ptr cloud(new pcl::PointCloud<pcl::PointXYZ>);
   cloud->reserve(ranges.size());
   for (size_t i = 0; i < ranges.size(); ++i) {
@@ -42,7 +44,13 @@ std::vector<Eigen::Vector2d> ScanPreprocessor::process(const std::vector<float>&
       continue;
     }
     const double a = angle_min + i * angle_increment;
-    const Eigen::Vector2d p = laser_in_base * Eigen::Vector2d(r * std::cos(a), r * std::sin(a));
+    Eigen::Vector2d p = laser_in_base * Eigen::Vector2d(r * std::cos(a), r * std::sin(a));
+    if (deskew) {
+      // Where the robot was when this beam was measured (the motion interpolated over the sweep).
+      const double f = ranges.size() > 1 ? static_cast<double>(i) / static_cast<double>(ranges.size() - 1) : 0.0;
+      const Pose2 at(f * sweep->motion.x, f * sweep->motion.y, f * sweep->motion.yaw);
+      p = at * p;
+    }
     cloud->push_back(pcl::PointXYZ(static_cast<float>(p.x()), static_cast<float>(p.y()), 0.0f));
   }
   std::vector<Eigen::Vector2d> out;

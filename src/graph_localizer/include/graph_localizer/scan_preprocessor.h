@@ -15,6 +15,15 @@ struct ScanPreprocessorOptions {
   double max_range = 30.0;         // m; farther returns are dropped (the laser's range_max applies too)
   double voxel_filter_size = 0.05; // m (Cartographer's voxel_filter_size is 0.025)
   int max_points = 400;            // evenly thinned beyond this, in beam order
+  // Sweeping lasers (time_increment > 0) measure their beams one after another while the robot moves on: each
+  // point is moved to where the robot was at the scan's stamp, by the odometry's motion over the sweep.
+  bool deskew = true;
+};
+
+// How the robot moved during a scan's sweep: from its pose at the stamp (the first beam) to its pose at the
+// last beam, in the robot frame at the stamp (odometry's relative motion); beams in between are interpolated.
+struct SweepMotion {
+  Pose2 motion;
 };
 
 // Counts of what the preprocessor threw away (for throttled diagnostics).
@@ -29,9 +38,12 @@ class ScanPreprocessor {
   explicit ScanPreprocessor(const ScanPreprocessorOptions& options = {}) : options_(options) {}
   // `ranges[i]` at angle angle_min + i * increment in the laser frame; `laser_in_base` mounts the laser.
   // NaN, +-Inf, and ranges outside [max(min_range, range_min), min(max_range, range_max)] are dropped.
+  // `sweep` (optional, used when options.deskew): the robot's motion over the scan; points are then given in the
+  // robot frame at the stamp.
   std::vector<Eigen::Vector2d> process(const std::vector<float>& ranges, double angle_min, double angle_increment,
                                        double range_min, double range_max, const Pose2& laser_in_base,
-                                       ScanStats* stats = nullptr) const;
+                                       ScanStats* stats = nullptr, const SweepMotion* sweep = nullptr) const;
+  bool deskews() const { return options_.deskew; }
 
  private:
   ScanPreprocessorOptions options_;

@@ -4,7 +4,8 @@
 // tf lookups). The same core and parameter names as the nodelet (README.md), given as name=value.
 //
 //   graph_localizer_replay --bag S2-1.bag --pbstream MAP.pbstream [--global] [--set name=value ...]
-//                          [--csv errors.csv] [--scan /scan] [--odom /odom] [--truth /ground_truth]
+//                          [--csv errors.csv] [--estimates poses.csv] [--scan /scan] [--odom /odom]
+//                          [--truth /ground_truth]
 //
 // Pin it to one core for the timing figures: taskset -c 0 graph_localizer_replay ...
 #include <algorithm>
@@ -46,14 +47,16 @@ Pose2 toPose2(const ogm2pgbm::Pose2D& p) { return Pose2(p.x, p.y, p.yaw); }
 int usage(const char* why) {
   std::fprintf(stderr,
                "%s\nusage: graph_localizer_replay --bag BAG --pbstream MAP.pbstream [--global | --handoff T,X,Y,YAW ...]\n"
-               "                              [--set name=value ...] [--csv FILE] [--scan /scan] [--odom /odom]\n"
-               "                              [--truth /ground_truth]\n"
+               "                              [--set name=value ...] [--csv FILE] [--estimates FILE] [--scan /scan]\n"
+               "                              [--odom /odom] [--truth /ground_truth]\n"
                "  Tracking (default): starts at the bag's first true pose (as initial_pose_* with the search);\n"
                "  --global: no initial pose (whole-map search). Prints the RMSE over the tracked scans, the final\n"
                "  error, lost episodes and the processing time per scan and per node (median / p99 / max).\n"
                "  --handoff: GMCL's hand-off poses (T s after the first scan; e.g. from gmcl_replay --csv), taken as the\n"
                "  nodelet takes them (searched around, not trusted) until it first tracks; starts waiting for the first.\n"
-               "  --set: any graph_localizer parameter of README.md (e.g. --set truncation=0.08).\n",
+               "  --set: any graph_localizer parameter of README.md (e.g. --set truncation=0.08).\n"
+               "  --estimates: the poses the nodelet publishes on graph_pose (while tracking), one per line:\n"
+               "  stamp,x,y,yaw and the covariance cov_xx,cov_xy,cov_xa,cov_yy,cov_ya,cov_aa (the bench reads it).\n",
                why);
   return 2;
 }
@@ -61,7 +64,7 @@ int usage(const char* why) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  std::string bag_path, pbstream_path, csv_path;
+  std::string bag_path, pbstream_path, csv_path, estimates_path;
   ogm2pgbm::RecordedRunTopics topics;
   bool global = false;
   std::map<std::string, std::string> sets;
@@ -78,6 +81,7 @@ int main(int argc, char** argv) {
     if (a == "--bag") bag_path = v;
     else if (a == "--pbstream") pbstream_path = v;
     else if (a == "--csv") csv_path = v;
+    else if (a == "--estimates") estimates_path = v;
     else if (a == "--scan") topics.scan = v;
     else if (a == "--odom") topics.odom = v;
     else if (a == "--truth") topics.truth = v;
@@ -143,6 +147,17 @@ int main(int argc, char** argv) {
     csv << "t,state,x,y,yaw,true_x,true_y,true_yaw,err_trans_m,err_rot_deg,score,violation,processing_ms,new_node,event,lines_near_walls,lines_used,line_agreement\n";
   }
 
+  std::ofstream estimates;
+  if (!estimates_path.empty()) {
+    estimates.open(estimates_path);
+    if (!estimates) {
+      std::fprintf(stderr, "graph_localizer_replay: cannot write %s\n", estimates_path.c_str());
+      return 1;
+    }
+    estimates << "stamp,x,y,yaw,cov_xx,cov_xy,cov_xa,cov_yy,cov_ya,cov_aa\n";
+    estimates.precision(17);  // stamps of 1.7e9 s to the microsecond
+  }
+
   graph_localizer::ScanPreprocessor preprocessor(config.scan);
   graph_localizer::GraphLocalizer localizer(map, config);
   if (global) localizer.startGlobalLocalization();
@@ -166,10 +181,16 @@ int main(int argc, char** argv) {
     }
     auto mount = rec.mounts.find(msg.header.frame_id);
     const Pose2 laser = mount == rec.mounts.end() ? Pose2() : toPose2(mount->second);
+    // A sweeping laser: the odometry's motion over the sweep, as the nodelet takes it from tf.
+    std::optional<graph_localizer::SweepMotion> sweep;
+    ogm2pgbm::Pose2D odom_end;
+    if (preprocessor.deskews() && msg.time_increment > 0.0f && msg.ranges.size() > 1 &&
+        ogm2pgbm::RecordedRun::at(rec.odom, t + msg.time_increment * (msg.ranges.size() - 1), &odom_end))
+      sweep = graph_localizer::SweepMotion{toPose2(odom).between(toPose2(odom_end))};
     const double c0 = threadCpuMs();
     graph_localizer::ScanStats stats;
     const auto points = preprocessor.process(msg.ranges, msg.angle_min, msg.angle_increment, msg.range_min,
-                                             msg.range_max, laser, &stats);
+                                             msg.range_max, laser, &stats, sweep ? &*sweep : nullptr);
     if (points.empty() || !stats.bad_geometry.empty()) {
       ++skipped;
       continue;
@@ -202,6 +223,11 @@ int main(int argc, char** argv) {
     }
     if (!tracking || et > 0.5) right_since = t - t0;
     previous_t = t;
+    if (tracking && estimates) {
+      const Eigen::Matrix3d& c = u.covariance;
+      estimates << t << ',' << u.pose.x << ',' << u.pose.y << ',' << u.pose.yaw << ',' << c(0, 0) << ',' << c(0, 1) << ','
+                << c(0, 2) << ',' << c(1, 1) << ',' << c(1, 2) << ',' << c(2, 2) << '\n';
+    }
     if (tracking) {
       if (first_tracking < 0.0) first_tracking = t - t0;
       err_t.push_back(et), err_r.push_back(er);
