@@ -194,14 +194,22 @@ def test_the_world_holds_the_ifcs_furniture_and_glass(tmp_path):
     ifc_path = os.path.join(SHARED, "duplex.ifc")
     ifc = ifcopenshell.open(ifc_path)
     storey = next(s for s in ifc.by_type("IfcBuildingStorey") if s.Name == "Level 1")
-    furniture = {e.id() for e in ifc.by_type("IfcFurnishingElement") if util.get_container(e) == storey}
+    def storey_of(e):  # up the spatial structure (furniture sits in spaces, spaces in storeys)
+        for _ in range(6):
+            e = util.get_container(e) or util.get_aggregate(e)
+            if e is None or e.is_a("IfcBuildingStorey"):
+                return e
+    furniture = {e.id() for e in ifc.by_type("IfcFurnishingElement") if storey_of(e) == storey}
     assert len(furniture) >= 20
     world = load_storey_world(ifc_path, 0.0, str(tmp_path))  # Level 1 is at elevation 0
     assert world.mesh.elements("furniture:") == furniture
-    # Glass: the windows of the storey whose panes reach the LiDAR's band carry glass triangles; walls do not.
+    # Glass: the windows reaching the LiDAR's band carry glass triangles (their panes), and so do the glass
+    # coffee tables among the furniture (their tops' styles are transparent); walls do not.
     glass_elements = set(np.unique(world.mesh.element[world.mesh.surface == GLASS]).tolist())
     windows = {e.id() for e in ifc.by_type("IfcWindow")}
-    assert glass_elements and glass_elements <= windows
+    assert len(glass_elements & windows) >= 4
+    tables = glass_elements - windows
+    assert tables <= furniture and all("Table" in ifc.by_id(e).Name for e in tables)
     walls = {e.id() for e in ifc.by_type("IfcWall")}
     assert not (glass_elements & walls)
 

@@ -16,6 +16,9 @@ LocalizerConfig readLocalizerConfig(const bim_map_server::ParameterSource& p) {
   get(p, "voxel_filter_size", &c.scan.voxel_filter_size);
   get(p, "max_points", &c.scan.max_points);
   get(p, "deskew", &c.scan.deskew);
+  get(p, "map_sigma", &c.map_sigma);
+  get(p, "map_sigma_yaw", &c.map_sigma_yaw);
+  get(p, "map_constrained_ratio", &c.map_constrained_ratio);
   get(p, "search_max_points", &c.search_max_points);
   get(p, "truncation", &c.grid.truncation);
   get(p, "likelihood_sigma", &c.grid.likelihood_sigma);

@@ -1,5 +1,6 @@
 #include "graph_localizer/graph_localizer.h"
 
+#include <Eigen/Eigenvalues>
 #include <cmath>
 #include <cstdio>
 
@@ -163,6 +164,18 @@ bool GraphLocalizer::initialize(double stamp, const std::vector<Eigen::Vector2d>
   return true;
 }
 
+Eigen::Matrix3d GraphLocalizer::mapCovariance(const Eigen::Matrix3d& information) const {
+  Eigen::Matrix3d out = Eigen::Matrix3d::Zero();
+  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d> es(information.topLeftCorner<2, 2>());
+  const double best = es.eigenvalues().maxCoeff();
+  for (int k = 0; k < 2 && best > 0.0; ++k)
+    if (es.eigenvalues()(k) >= config_.map_constrained_ratio * best)
+      out.topLeftCorner<2, 2>() += config_.map_sigma * config_.map_sigma * es.eigenvectors().col(k) *
+                                   es.eigenvectors().col(k).transpose();
+  if (information(2, 2) > 0.0) out(2, 2) += config_.map_sigma_yaw * config_.map_sigma_yaw;
+  return out;
+}
+
 bool GraphLocalizer::withinMaxCorrection(const Pose2& correction) const {
   return std::hypot(correction.x, correction.y) <= config_.max_correction_translation &&
          std::abs(correction.yaw) <= config_.max_correction_rotation;
@@ -282,6 +295,7 @@ LocalizerUpdate GraphLocalizer::addScan(double stamp, const std::vector<Eigen::V
   WindowNode evicted;
   if (window_.add(std::move(node), &evicted) && config_.use_local_submap) local_submap_.insert(evicted.pose, evicted.points);
   u.covariance = window_.optimize();
+  if (plausible) u.covariance += mapCovariance(m.information);
   const WindowNode& now = window_.newest();
   u.pose = now.pose;
   u.new_node = true;

@@ -58,7 +58,46 @@ Eigen::Matrix3d sqrtInformation(const Eigen::Matrix3d& information) {
   return es.eigenvectors() * ev.asDiagonal() * es.eigenvectors().transpose();
 }
 
+// Dx1/dx0 and dx1/ddelta of x1 = x0 (+) delta.
+void composeJacobians(const Pose2& x0, const Pose2& delta, Eigen::Matrix3d* jx, Eigen::Matrix3d* jd) {
+  const double c = std::cos(x0.yaw), s = std::sin(x0.yaw);
+  *jx << 1.0, 0.0, -s * delta.x - c * delta.y, 0.0, 1.0, c * delta.x - s * delta.y, 0.0, 0.0, 1.0;
+  *jd << c, -s, 0.0, s, c, 0.0, 0.0, 0.0, 1.0;
+}
+
 }  // namespace
+
+Eigen::Matrix3d SlidingWindow::odometryCovariance(const Pose2& delta) const {
+  const double dist = std::hypot(delta.x, delta.y), turn = std::abs(delta.yaw);
+  const double st = options_.odometry_translation_sigma + options_.odometry_translation_sigma_per_meter * dist;
+  const double sr = options_.odometry_rotation_sigma + options_.odometry_rotation_sigma_per_radian * turn;
+  return Eigen::Vector3d(st * st, st * st, sr * sr).asDiagonal();
+}
+
+void SlidingWindow::marginalizeOldest() {
+  // What the window knew about the oldest node alone (its prior and its own match constraints, robustly
+  // weighted as at the last optimum), carried to the next node through the odometry edge between them: the
+  // Schur complement of the chain, linearized at the estimate. Constraints of the nodes that stay are not in
+  // it (the old anchor of the second node's marginal covariance counted them twice).
+  const WindowNode& a = nodes_[0];
+  const WindowNode& b = nodes_[1];
+  Eigen::Matrix3d info = has_anchor_prior_ ? Eigen::Matrix3d(anchor_covariance_.inverse()) : Eigen::Matrix3d::Zero();
+  for (const auto& c : a.constraints) {
+    if (c.information.isZero()) continue;
+    const Pose2 z = c.submap_pose * c.relative_pose;
+    const Eigen::Vector3d e(a.pose.x - z.x, a.pose.y - z.y, normalizeAngle(a.pose.yaw - z.yaw));
+    const double s2 = e.dot(c.information * e) / (options_.match_loss_scale * options_.match_loss_scale);
+    info += c.information / (1.0 + s2);  // Cauchy's weight at the residual
+  }
+  const Eigen::Matrix3d ridge = Eigen::Vector3d(1e-6, 1e-6, 1e-8).asDiagonal();  // nothing known: very vague
+  const Eigen::Matrix3d cov_a = (info + ridge).inverse();
+  const Pose2 delta = a.odom.between(b.odom);
+  Eigen::Matrix3d jx, jd;
+  composeJacobians(a.pose, delta, &jx, &jd);
+  anchor_covariance_ = jx * cov_a * jx.transpose() + jd * odometryCovariance(delta) * jd.transpose();
+  anchor_pose_ = b.pose;
+  has_anchor_prior_ = true;
+}
 
 void SlidingWindow::setAnchorCovariance(const Eigen::Matrix3d& covariance) {
   if (nodes_.empty()) return;
@@ -70,11 +109,9 @@ void SlidingWindow::setAnchorCovariance(const Eigen::Matrix3d& covariance) {
 bool SlidingWindow::add(WindowNode node, WindowNode* evicted) {
   nodes_.push_back(std::move(node));
   if (static_cast<int>(nodes_.size()) > std::max(2, options_.window_size)) {
+    marginalizeOldest();
     if (evicted) *evicted = std::move(nodes_.front());
     nodes_.pop_front();
-    // The new oldest node is held where the last optimization put it, as certain as it was then.
-    anchor_pose_ = nodes_.front().pose;
-    anchor_covariance_ = second_covariance_;
     return true;
   }
   return false;
@@ -91,10 +128,7 @@ Eigen::Matrix3d SlidingWindow::optimize() {
   for (size_t i = 0; i < n; ++i) problem.AddParameterBlock(x[i].data(), 3);
   for (size_t i = 1; i < n; ++i) {
     const Pose2 delta = nodes_[i - 1].odom.between(nodes_[i].odom);
-    const double dist = std::hypot(delta.x, delta.y), turn = std::abs(delta.yaw);
-    const double st = options_.odometry_translation_sigma + options_.odometry_translation_sigma_per_meter * dist;
-    const double sr = options_.odometry_rotation_sigma + options_.odometry_rotation_sigma_per_radian * turn;
-    const Eigen::Matrix3d odometry_sqrt_information = Eigen::Vector3d(1.0 / st, 1.0 / st, 1.0 / sr).asDiagonal();
+    const Eigen::Matrix3d odometry_sqrt_information = odometryCovariance(delta).diagonal().cwiseSqrt().cwiseInverse().asDiagonal();
     problem.AddResidualBlock(new ceres::AutoDiffCostFunction<RelativeEdge, 3, 3, 3>(new RelativeEdge(delta, odometry_sqrt_information)),
                              nullptr, x[i - 1].data(), x[i].data());
   }
@@ -141,10 +175,9 @@ Eigen::Matrix3d SlidingWindow::optimize() {
   ceres::Solve(so, &problem, &summary);
   for (size_t i = 0; i < n; ++i) nodes_[i].pose = Pose2(x[i][0], x[i][1], normalizeAngle(x[i][2]));
 
-  // Marginal covariances of the newest node (the answer) and of the second-oldest (the next anchor's prior):
-  // blocks of the inverse Gauss-Newton Hessian J^T J at the optimum (robust losses applied). J^T J is banded
-  // like the solve's normal equations: a sparse LDLT and six right-hand sides give the two blocks in
-  // O(window), deterministic like the solve.
+  // Marginal covariance of the newest node (the answer): a block of the inverse Gauss-Newton Hessian J^T J at
+  // the optimum (robust losses applied). J^T J is banded like the solve's normal equations: a sparse LDLT and
+  // three right-hand sides give the block in O(window), deterministic like the solve.
   ceres::CRSMatrix jac;
   ceres::Problem::EvaluateOptions eo;
   for (size_t i = 0; i < n; ++i) eo.parameter_blocks.push_back(x[i].data());
@@ -161,13 +194,12 @@ Eigen::Matrix3d SlidingWindow::optimize() {
   h.setFromTriplets(entries.begin(), entries.end());  // duplicates are summed
   const Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> ldlt(h);
   if (ldlt.info() != Eigen::Success) return cov;
-  const int newest = 3 * static_cast<int>(n - 1), second = 3 * static_cast<int>(std::min<size_t>(1, n - 1));
-  Eigen::MatrixXd rhs = Eigen::MatrixXd::Zero(cols, 6);
-  for (int k = 0; k < 3; ++k) rhs(newest + k, k) = 1.0, rhs(second + k, 3 + k) = 1.0;
+  const int newest = 3 * static_cast<int>(n - 1);
+  Eigen::MatrixXd rhs = Eigen::MatrixXd::Zero(cols, 3);
+  for (int k = 0; k < 3; ++k) rhs(newest + k, k) = 1.0;
   const Eigen::MatrixXd columns = ldlt.solve(rhs);
   if (ldlt.info() != Eigen::Success) return cov;
   if (!problem.IsParameterBlockConstant(x[n - 1].data())) cov = columns.block<3, 3>(newest, 0);
-  second_covariance_ = columns.block<3, 3>(second, 3) + Eigen::Matrix3d::Identity() * 1e-9;
   return cov;
 }
 

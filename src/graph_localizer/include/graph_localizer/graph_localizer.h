@@ -91,6 +91,8 @@ class GraphLocalizer {
   ScanMatch matchScan(const Pose2& start, const std::vector<Eigen::Vector2d>& points,
                       const std::vector<MatchTarget>& targets) const;
   double trackingScore(const Pose2& pose, const std::vector<Eigen::Vector2d>& points) const;
+  // The map's accuracy (map_sigma, map_sigma_yaw) in the directions a match with this information constrains.
+  Eigen::Matrix3d mapCovariance(const Eigen::Matrix3d& information) const;
   std::vector<Eigen::Vector2d> thin(const std::vector<Eigen::Vector2d>& points, size_t n) const;
 
   std::shared_ptr<const FrozenMap> map_;

@@ -36,6 +36,14 @@ struct LocalizerConfig {
   bool match_fused_submaps = true;
   int max_submaps_to_match = 2;                  // frozen submaps per scan when not fused, nearest first
 
+  // The map's own accuracy, in the reported covariance: walls rasterized to a cell and built as the BIM says
+  // only within centimetres. An error every match of the same walls shares, so the window's averaging over
+  // nodes does not remove it; added in the directions the newest match constrains (along a corridor's axis the
+  // window's odometry-driven uncertainty is what counts). 0 = the window's covariance alone.
+  double map_sigma = 0.02;                       // m
+  double map_sigma_yaw = 0.003;                  // rad
+  double map_constrained_ratio = 0.05;           // a direction counts as constrained above this share of the best
+
   // Motion filter (Cartographer's motion_filter): a scan becomes a node once the robot moved this far or this
   // long since the last node; scans in between are covered by odometry.
   double motion_filter_max_time_seconds = 0.5;

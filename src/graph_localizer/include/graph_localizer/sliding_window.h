@@ -67,23 +67,30 @@ class SlidingWindow {
   void setAnchorCovariance(const Eigen::Matrix3d& covariance);
   // Appends a node (its `pose` is the initial guess) and returns the node that left the window, if any.
   bool add(WindowNode node, WindowNode* evicted);
-  // Optimizes the window; the oldest node is held by a prior (its pose and marginal covariance from the window
-  // before it became the oldest), which is how evicted nodes' information is kept: uncertainty that no
-  // constraint reduces (along a featureless corridor) keeps growing instead of being reset by a fixed anchor.
+  // Optimizes the window; the oldest node is held by a prior: what the nodes that left the window knew,
+  // marginalized onto it (marginalizeOldest), so uncertainty that no constraint reduces (along a featureless
+  // corridor) keeps growing instead of being reset by a fixed anchor, and no constraint is counted twice.
   // Returns the covariance of the newest node's pose (x, y, yaw).
   Eigen::Matrix3d optimize();
   bool empty() const { return nodes_.empty(); }
   size_t size() const { return nodes_.size(); }
   const WindowNode& newest() const { return nodes_.back(); }
   const std::deque<WindowNode>& nodes() const { return nodes_; }
+  // The odometry edge's covariance for a relative motion (odometry_* options).
+  Eigen::Matrix3d odometryCovariance(const Pose2& delta) const;
+  // The anchor prior (pose and covariance) of the oldest node that stays.
+  const Pose2& anchorPose() const { return anchor_pose_; }
+  const Eigen::Matrix3d& anchorCovariance() const { return anchor_covariance_; }
 
  private:
+  // Before the oldest node leaves: its prior and its own match constraints, carried through the odometry
+  // edge to the next node, become that node's prior.
+  void marginalizeOldest();
   SlidingWindowOptions options_;
   std::deque<WindowNode> nodes_;
   bool has_anchor_prior_ = false;
   Pose2 anchor_pose_;
   Eigen::Matrix3d anchor_covariance_ = Eigen::Matrix3d::Identity();
-  Eigen::Matrix3d second_covariance_ = Eigen::Matrix3d::Identity();  // of nodes_[1]: the next anchor's prior
 };
 
 }  // namespace graph_localizer
