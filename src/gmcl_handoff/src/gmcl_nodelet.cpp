@@ -18,6 +18,7 @@
 #include <visualization_msgs/Marker.h>
 
 #include <cctype>
+#include <limits>
 #include <map>
 #include <memory>
 #include <pluginlib/class_list_macros.hpp>
@@ -140,6 +141,7 @@ class GmclNodelet : public nodelet::Nodelet {
     else
       filter_->requestGlobalLocalization();  // the start, or a new map (another storey): the old particles are void
     monitor_->onFilterReset();
+    event_ = "new map";
     publishStatus(true);
     return true;
   }
@@ -230,9 +232,12 @@ class GmclNodelet : public nodelet::Nodelet {
         frozen_map_to_odom_ = map_to_odom_;  // until confirmed, GMCL's map -> odom is the handed-off one
         NODELET_INFO("gmcl: converged at (%.2f, %.2f, %.2f); pose handed to the graph localizer", e.pose.x, e.pose.y,
                      e.pose.phi);
+        event_ = "hand-off sent";
       }
     }
+    const int timeouts = monitor_->timeouts();
     monitor_->onTime(scan.stamp);
+    if (monitor_->timeouts() > timeouts) event_ = "hand-off timed out";
     publishTf(msg->header.stamp);
     publishStatus(false);
   }
@@ -290,7 +295,9 @@ class GmclNodelet : public nodelet::Nodelet {
       m.pose.orientation.w = 1.0;
       m.scale.x = m.scale.y = filter_->energyMap()->spacing();
       m.scale.z = 0.02;
-      m.color.r = 1.0f, m.color.g = 0.5f, m.color.a = 0.5f;
+      // Below the scan and the particles (which an operator checks first), see-through over the map.
+      m.pose.position.z = -0.05;
+      m.color.r = 1.0f, m.color.g = 0.5f, m.color.a = 0.35f;
       std::set<uint32_t> cells(filter_->lastSer().candidate.begin(), filter_->lastSer().candidate.end());
       for (uint32_t c : cells) {
         geometry_msgs::Point p;
@@ -299,6 +306,17 @@ class GmclNodelet : public nodelet::Nodelet {
       }
       ser_pub_.publish(m);
     }
+  }
+
+  // Dormant: the SER of the last global localization says nothing any more (the latched marker is replaced).
+  void clearSerCells() {
+    visualization_msgs::Marker m;
+    m.header.stamp = ros::Time::now();
+    m.header.frame_id = ros_.global_frame_id;
+    m.ns = "ser";
+    m.action = visualization_msgs::Marker::DELETE;
+    ser_pub_.publish(m);
+    last_ser_publish_ = ros::Time();
   }
 
   void publishStatus(bool force) {
@@ -310,16 +328,23 @@ class GmclNodelet : public nodelet::Nodelet {
     s.publishing_tf = ros_.tf_broadcast && have_map_to_odom_ && monitor_->publishesTf() && published_tf_;
     s.match_score = static_cast<float>(filter_->estimate().match_score);
     s.localizer = "gmcl";
+    s.event = event_;
+    s.line_agreement = std::numeric_limits<float>::quiet_NaN();  // GMCL matches beams, not lines
+    if (s.publishing_tf && !last_status_.publishing_tf) publishing_tf_since_ = s.header.stamp;
+    if (s.publishing_tf) s.publishing_tf_since = publishing_tf_since_;
     if (filter_->estimate().valid) s.pose = poseMsg(s.header.stamp).pose;
     if (!filter_->hasMap()) s.message = "waiting for a map";
     else if (!running && monitor_->processesScans())
       s.message = "waiting for a usable scan" + (last_skip_.empty() ? std::string() : " (last one: " + last_skip_ + ")");
     else s.message = monitor_->describe();
+    if (!event_reason_.empty()) s.message = event_reason_ + "; now " + s.message;  // why, with the event
     const bool changed = s.state != last_status_.state || s.publishing_tf != last_status_.publishing_tf ||
-                         s.message != last_status_.message;
+                         s.message != last_status_.message || !s.event.empty();
     if (!force && !changed && (s.header.stamp - last_status_.header.stamp).toSec() < 0.5) return;
     status_pub_.publish(s);
     last_status_ = s;
+    event_.clear();
+    event_reason_.clear();
   }
 
   // --- Inputs from users and the graph localizer ---
@@ -340,6 +365,7 @@ class GmclNodelet : public nodelet::Nodelet {
     filter_->initializeAround({p.position.x, p.position.y, tf2::getYaw(q.normalized())}, initialCovariance(c[0], c[7], c[35]));
     monitor_->onFilterReset();
     setScansEnabled(true);
+    event_ = "initial pose";
     NODELET_INFO("gmcl: initial pose (%.2f, %.2f, %.2f)", p.position.x, p.position.y, tf2::getYaw(q.normalized()));
     publishStatus(true);
   }
@@ -368,9 +394,15 @@ class GmclNodelet : public nodelet::Nodelet {
     if (reaction == HandoffMonitor::Reaction::kRejected) {
       filter_->requestRelocalization(filter_->estimate().pose);
       NODELET_WARN("gmcl: the graph localizer could not align the hand-off (%s); relocalizing", msg->message.c_str());
+      event_ = "hand-off rejected";
+      event_reason_ = "graph_localizer " + std::string(msg->state == LocalizationStatus::LOST ? "LOST" : "?") +
+                      (msg->message.empty() ? "" : ": " + msg->message) + "; relocalizing";
     } else if (reaction == HandoffMonitor::Reaction::kGoDormant) {
       setScansEnabled(false);
+      clearSerCells();
       NODELET_INFO("gmcl: the graph localizer is tracking; dormant");
+      // Accepted: TRACKING after our hand-off; otherwise it regained track by itself while we relocalized.
+      event_ = monitor_->handedOffInEpisode() ? "hand-off accepted" : "back to dormant";
     } else if (reaction == HandoffMonitor::Reaction::kWakeUp) {
       // Relocalize around the graph localizer's last pose (a slip) and over the SER (a kidnapping).
       tf2::Quaternion q;
@@ -382,6 +414,9 @@ class GmclNodelet : public nodelet::Nodelet {
                                   : filter_->estimate().pose;
       filter_->requestRelocalization(last);
       setScansEnabled(true);
+      event_ = "woken up";
+      event_reason_ = std::string("graph_localizer ") + (msg->state == LocalizationStatus::LOST ? "LOST" : "IDLE") +
+                      (msg->message.empty() ? "" : ": " + msg->message);
       NODELET_INFO("gmcl: the graph localizer reports %s (%s); relocalizing from (%.2f, %.2f)",
                    msg->state == LocalizationStatus::LOST ? "LOST" : "IDLE", msg->message.c_str(), last.x, last.y);
     }
@@ -392,6 +427,7 @@ class GmclNodelet : public nodelet::Nodelet {
     filter_->requestGlobalLocalization();
     monitor_->onFilterReset();
     setScansEnabled(true);
+    event_ = "global localization";
     NODELET_INFO("gmcl: global localization requested");
     publishStatus(true);
     return true;
@@ -429,6 +465,8 @@ class GmclNodelet : public nodelet::Nodelet {
   bool have_map_to_odom_ = false, published_tf_ = false, force_update_ = false;
   ros::Time last_ser_publish_;
   std::string last_skip_;  // why the last scan was skipped, for gmcl/status
+  std::string event_, event_reason_;  // for the next gmcl/status (its event field; the reason as its message)
+  ros::Time publishing_tf_since_;
   double last_scan_stamp_ = -1.0;  // of the last scan that reached the filter, to notice time going back
   std::map<std::string, ros::WallTime> last_warned_;
   LocalizationStatus last_status_;

@@ -208,7 +208,8 @@ class GraphLocalizerNodelet : public nodelet::Nodelet {
     if (!first) use_initial_pose_ = false;  // the initial pose was on the first storey
     startPose();
     NODELET_INFO("graph_localizer: storey '%s'", storey_.c_str());
-    publishStatus(ros::Time::now(), "storey " + storey_ + ": " + (wait_for_handoff_ && !first ? "waiting for a hand-off" : "started"));
+    publishStatus(ros::Time::now(), "storey " + storey_ + ": " + (wait_for_handoff_ && !first ? "waiting for a hand-off" : "started"),
+                  "storey");
   }
 
   // The pose to start from: the initial_pose_* parameters, else global localization (unless waiting for
@@ -244,6 +245,7 @@ class GraphLocalizerNodelet : public nodelet::Nodelet {
       publishing_tf_ = false;
       startPose();
       last_stamp_ = ros::Time();
+      pending_event_ = "reset";  // told with the next status (the protocol's timing stays as it was)
     }
     last_received_stamp_ = stamp;
     // In stamp order (a scan arriving out of order on the wire is put in its place).
@@ -320,9 +322,13 @@ class GraphLocalizerNodelet : public nodelet::Nodelet {
     std_msgs::Float32 timing;
     timing.data = static_cast<float>(ms);
     if (u.new_node || u.state != LocalizerState::kTracking) timing_pub_.publish(timing);
-    if (u.state != last_published_state_ || publishing_tf_ != last_published_tf_ ||
-        (stamp - last_status_stamp_).toSec() > 0.5)
-      publishStatus(stamp, u.detail.empty() ? u.event : u.event + ": " + u.detail);
+    const std::string event = u.event == "empty scan" ? std::string() : u.event;
+    if (u.state != last_published_state_ || publishing_tf_ != last_published_tf_ || !event.empty() ||
+        (stamp - last_status_stamp_).toSec() > 0.5) {
+      // The rule that made it lost stays in the message while lost (u.detail is kept until the next loss).
+      const bool lost = u.state == LocalizerState::kLost && !u.detail.empty();
+      publishStatus(stamp, lost ? (event.empty() ? "lost" : event) + ": " + u.detail : event, event);
+    }
     if ((stamp - last_markers_stamp_).toSec() > 0.5) {
       markers_pub_.publish(windowMarkers(*localizer_, map_frame_, stamp, statusText(u)));
       path_pub_.publish(path_);
@@ -369,6 +375,7 @@ class GraphLocalizerNodelet : public nodelet::Nodelet {
       }
       handoff_pending_ = false;
       publishing_tf_ = true;
+      publishing_tf_since_ = stamp;
     } else if (just_localized && jump_on_next_fix_) {
       smoother_.clear();  // an /initialpose from the user: jump there
     }
@@ -401,13 +408,16 @@ class GraphLocalizerNodelet : public nodelet::Nodelet {
     return buf;
   }
 
-  void publishStatus(const ros::Time& stamp, const std::string& message) {
+  void publishStatus(const ros::Time& stamp, const std::string& message, const std::string& event = "") {
     LocalizationStatus s;
     s.header.stamp = stamp;
     s.header.frame_id = map_frame_;
     s.localizer = "graph_localizer";
     s.message = message;
+    s.event = event.empty() ? pending_event_ : event;
+    if (s.event == pending_event_) pending_event_.clear();
     s.publishing_tf = publishing_tf_;
+    if (publishing_tf_) s.publishing_tf_since = publishing_tf_since_;
     last_published_tf_ = publishing_tf_;
     if (localizer_) {
       const LocalizerUpdate& u = localizer_->last();
@@ -421,6 +431,10 @@ class GraphLocalizerNodelet : public nodelet::Nodelet {
       s.pose.pose.position.x = u.pose.x;
       s.pose.pose.position.y = u.pose.y;
       s.pose.pose.orientation = yawQuaternion(u.pose.yaw);
+      const int idx[3] = {0, 1, 5};  // AMCL's layout, as graph_pose
+      for (int r = 0; r < 3; ++r)
+        for (int c = 0; c < 3; ++c) s.pose.covariance[idx[r] * 6 + idx[c]] = u.covariance(r, c);
+      s.line_agreement = static_cast<float>(u.line_agreement);
       last_published_state_ = localizer_->state();
     } else {
       s.state = LocalizationStatus::IDLE;
@@ -450,7 +464,8 @@ class GraphLocalizerNodelet : public nodelet::Nodelet {
     jump_on_next_fix_ = true;
     NODELET_INFO("graph_localizer: /initialpose (%.2f, %.2f, %.2f): relocalizing", msg->pose.pose.position.x,
                  msg->pose.pose.position.y, tf2::getYaw(msg->pose.pose.orientation));
-    publishStatus(msg->header.stamp.isZero() ? ros::Time::now() : msg->header.stamp, "relocalizing at /initialpose");
+    publishStatus(msg->header.stamp.isZero() ? ros::Time::now() : msg->header.stamp, "relocalizing at /initialpose",
+                  "initial pose");
   }
 
   void onHandoff(const geometry_msgs::PoseWithCovarianceStamped::ConstPtr& msg) {
@@ -465,14 +480,15 @@ class GraphLocalizerNodelet : public nodelet::Nodelet {
       NODELET_INFO("graph_localizer: hand-off from GMCL at (%.2f, %.2f, %.2f) while tracking at (%.2f, %.2f, %.2f): "
                    "kept the tracked pose", given.x, given.y, given.yaw, own.x, own.y, own.yaw);
       publishStatus(msg->header.stamp, "tracking: kept its own pose (hand-off " +
-                                           std::to_string(std::hypot(d.x, d.y)).substr(0, 4) + " m away)");
+                                           std::to_string(std::hypot(d.x, d.y)).substr(0, 4) + " m away)",
+                    "hand-off ignored");
       return;
     }
     localizer_->setPose(toPose2(msg->pose.pose), true, /*trusted=*/false);
     handoff_pending_ = true;
     NODELET_INFO("graph_localizer: hand-off from GMCL at (%.2f, %.2f, %.2f)", msg->pose.pose.position.x,
                  msg->pose.pose.position.y, tf2::getYaw(msg->pose.pose.orientation));
-    publishStatus(msg->header.stamp, "aligning the hand-off pose");
+    publishStatus(msg->header.stamp, "aligning the hand-off pose", "hand-off received");
   }
 
   void onGmclStatus(const LocalizationStatus::ConstPtr& msg) {
@@ -516,6 +532,8 @@ class GraphLocalizerNodelet : public nodelet::Nodelet {
   ros::Publisher status_pub_, pose_pub_, markers_pub_, frozen_pub_, map_pub_, path_pub_, timing_pub_;
   ros::ServiceServer global_srv_;
   ros::Time last_stamp_, last_tf_stamp_, last_status_stamp_, last_markers_stamp_;
+  ros::Time publishing_tf_since_;  // when publishing_tf_ last became true
+  std::string pending_event_;      // an event for the next status (the reset after time went back)
   LocalizerState last_published_state_ = LocalizerState::kIdle;
   nav_msgs::Path path_;
   bool last_published_tf_ = false;

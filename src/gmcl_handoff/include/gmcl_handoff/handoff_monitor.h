@@ -60,6 +60,7 @@ class HandoffMonitor {
   bool tfFrozen() const { return phase_ == Phase::kAwaitingConfirmation && peer_seen_; }
   bool converged() const { return converged_; }
   int handoffsSent() const { return sent_total_; }
+  bool handedOffInEpisode() const { return sent_in_episode_; }  // a hand-off was sent since the last reset
   int timeouts() const { return timeouts_; }
 
   // GMCL's own status for gmcl/status, and a line saying what it waits for.
