@@ -19,6 +19,7 @@ find_package(yaml-cpp REQUIRED)
 find_package(nlohmann_json REQUIRED)
 
 catkin_python_setup()
+add_message_files(FILES StoreyList.msg)
 add_service_files(FILES SwitchStorey.srv)
 generate_messages(DEPENDENCIES std_msgs)
 

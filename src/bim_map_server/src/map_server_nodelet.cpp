@@ -10,6 +10,7 @@
 #include <mutex>
 #include <pluginlib/class_list_macros.hpp>
 
+#include "bim_map_server/StoreyList.h"
 #include "bim_map_server/SwitchStorey.h"
 #include "bim_map_server/map_io.h"
 #include "bim_map_server/ros_conversions.h"
@@ -32,6 +33,7 @@ class MapServerNodelet : public nodelet::Nodelet {
     metadata_pub_ = nh.advertise<nav_msgs::MapMetaData>("map_metadata", 1, true);
     labels_pub_ = nh.advertise<visualization_msgs::MarkerArray>("room_labels", 1, true);
     storey_pub_ = nh.advertise<std_msgs::String>("storey", 1, true);
+    storeys_pub_ = nh.advertise<StoreyList>("storeys", 1, true);
     static_map_srv_ = nh.advertiseService("static_map", &MapServerNodelet::onStaticMap, this);
     switch_srv_ = nh.advertiseService("switch_storey", &MapServerNodelet::onSwitchStorey, this);
 
@@ -46,6 +48,13 @@ class MapServerNodelet : public nodelet::Nodelet {
       NODELET_ERROR("map server: %s; serving no map", e.what());
       return;
     }
+    StoreyList list;
+    for (const StoreyInfo& info : set_.storeys) {
+      list.ids.push_back(info.id);
+      list.names.push_back(info.name);
+      list.elevations.push_back(info.elevation);
+    }
+    storeys_pub_.publish(list);
     int index = storey.empty() ? set_.defaultStorey() : set_.find(storey);
     if (index < 0) {
       NODELET_ERROR("map server: storey '%s' is not in '%s' (available: %s); serving the default storey",
@@ -124,7 +133,7 @@ class MapServerNodelet : public nodelet::Nodelet {
   nav_msgs::OccupancyGrid map_msg_;
   bool have_map_ = false;
   int current_ = -1;
-  ros::Publisher map_pub_, metadata_pub_, labels_pub_, storey_pub_;
+  ros::Publisher map_pub_, metadata_pub_, labels_pub_, storey_pub_, storeys_pub_;
   ros::ServiceServer static_map_srv_, switch_srv_;
 };
 
