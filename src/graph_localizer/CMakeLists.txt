@@ -60,16 +60,36 @@ target_include_directories(graph_localizer_nodelet PUBLIC include ${catkin_INCLU
 target_link_libraries(graph_localizer_nodelet graph_localizer_core ${catkin_LIBRARIES})
 add_dependencies(graph_localizer_nodelet ${PROJECT_NAME}_generate_messages_cpp)
 
+# What the operator watches (the rviz panel's model): status reports in, rows out. ROS-free, Qt-free.
+add_library(graph_localizer_monitor src/localization_monitor.cpp)
+target_include_directories(graph_localizer_monitor PUBLIC include)
+set_target_properties(graph_localizer_monitor PROPERTIES POSITION_INDEPENDENT_CODE ON)
+
+# rviz plugins (rviz_plugins.xml): the localization panel and the 3D view's status text and uncertainty.
+# rviz is not a catkin component above: the nodelets must not link it.
+find_package(rviz REQUIRED)
+find_package(Qt5 REQUIRED COMPONENTS Widgets)
+add_library(graph_localizer_rviz
+  src/rviz/localization_panel.h src/rviz/localization_panel.cpp
+  src/rviz/localization_display.h src/rviz/localization_display.cpp)
+set_target_properties(graph_localizer_rviz PROPERTIES AUTOMOC ON)
+target_include_directories(graph_localizer_rviz PRIVATE ${catkin_INCLUDE_DIRS})
+# Ogre's headers are not -Wextra clean.
+target_include_directories(graph_localizer_rviz SYSTEM PRIVATE ${rviz_INCLUDE_DIRS} /usr/include/OGRE)
+target_link_libraries(graph_localizer_rviz graph_localizer_monitor ${rviz_LIBRARIES} ${catkin_LIBRARIES} Qt5::Widgets)
+target_compile_definitions(graph_localizer_rviz PRIVATE QT_NO_KEYWORDS)
+add_dependencies(graph_localizer_rviz ${PROJECT_NAME}_generate_messages_cpp ${catkin_EXPORTED_TARGETS})
+
 # Offline replay of a bag through the core against its ground truth (accuracy, per-scan processing time).
 add_executable(graph_localizer_replay src/tools/graph_localizer_replay.cpp)
 target_include_directories(graph_localizer_replay PRIVATE ${catkin_INCLUDE_DIRS})
 target_link_libraries(graph_localizer_replay graph_localizer_core ${catkin_LIBRARIES})
 
-install(TARGETS graph_localizer_core graph_localizer_nodelet
+install(TARGETS graph_localizer_core graph_localizer_nodelet graph_localizer_monitor graph_localizer_rviz
   ARCHIVE DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
   LIBRARY DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION})
 install(TARGETS graph_localizer_replay RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
-install(FILES nodelet_plugins.xml DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})
+install(FILES nodelet_plugins.xml rviz_plugins.xml DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})
 install(DIRECTORY launch config rviz DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})
 install(DIRECTORY include/${PROJECT_NAME}/ DESTINATION ${CATKIN_PACKAGE_INCLUDE_DESTINATION})
 
@@ -78,6 +98,8 @@ if(CATKIN_ENABLE_TESTING)
   catkin_add_gtest(test_graph_localizer_core test/test_matchers.cpp test/test_localizer.cpp test/test_transform_smoother.cpp)
   target_link_libraries(test_graph_localizer_core graph_localizer_core gtest_main)
   target_compile_definitions(test_graph_localizer_core PRIVATE ${GL_TEST_DEFINITIONS})
+  catkin_add_gtest(test_localization_monitor test/test_localization_monitor.cpp)
+  target_link_libraries(test_localization_monitor graph_localizer_monitor gtest_main)
 
   find_package(rostest REQUIRED)
   add_rostest_gtest(test_graph_localizer_node test/graph_localizer_node.test test/test_graph_localizer_node.cpp)
