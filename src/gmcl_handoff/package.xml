@@ -27,6 +27,7 @@
   <depend>geometry_msgs</depend>
   <depend>visualization_msgs</depend>
   <depend>std_srvs</depend>
+  <test_depend>rosgraph_msgs</test_depend>
   <depend>rosbag</depend>
   <depend>libmrpt-maps-dev</depend>
   <depend>libmrpt-slam-dev</depend>
