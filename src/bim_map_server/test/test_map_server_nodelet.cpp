@@ -14,6 +14,7 @@
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include "bim_map_server/StoreyList.h"
 #include "bim_map_server/SwitchStorey.h"
 
 namespace fs = std::filesystem;
@@ -88,7 +89,8 @@ bool loadNodelet(const std::string& name, const std::map<std::string, std::strin
   nodelet::NodeletLoad srv;
   srv.request.name = "/" + name;
   srv.request.type = "bim_map_server/MapServerNodelet";
-  srv.request.remap_source_args = {"map", "map_metadata", "static_map", "switch_storey", "room_labels", "storey"};
+  srv.request.remap_source_args = {"map", "map_metadata", "static_map", "switch_storey", "room_labels", "storey",
+                                   "storeys"};
   for (const auto& topic : srv.request.remap_source_args) srv.request.remap_target_args.push_back("/" + name + "/" + topic);
   return client.call(srv) && srv.response.success;
 }
@@ -129,6 +131,14 @@ TEST(MapServerNodelet, ServesTheDefaultStoreyCellForCell) {
   auto storey = waitFor<std_msgs::String>("/ms/storey");
   ASSERT_TRUE(storey);
   EXPECT_EQ(storey->data, "L0");
+}
+
+TEST(MapServerNodelet, ListsTheStoreysItCanSwitchTo) {
+  auto list = waitFor<bim_map_server::StoreyList>("/ms/storeys");  // loaded by the test above
+  ASSERT_TRUE(list);
+  EXPECT_EQ(list->ids, (std::vector<std::string>{"L0", "L1"}));
+  EXPECT_EQ(list->names, (std::vector<std::string>{"Ground", "Upper"}));
+  EXPECT_EQ(list->elevations, (std::vector<double>{0.0, 3.0}));
 }
 
 TEST(MapServerNodelet, StaticMapAnswersWithTheServedMap) {
