@@ -20,5 +20,6 @@ string event          # what happened with this status, empty if nothing. graph_
                       # "hand-off timed out", "back to dormant", "woken up", "global localization",
                       # "initial pose", "new map"
 float32 line_agreement  # graph_localizer: share of the scan's lines near the map's walls that run along them
-                        # (slow average, 1 without lines); NaN for a localizer that matches no lines (gmcl)
+                        # (slow average, 1 without lines); NaN without a pose, or for a localizer that matches
+                        # no lines (gmcl)
 time publishing_tf_since  # when publishing_tf last became true (zero while not publishing)

@@ -16,6 +16,7 @@
 
 #include <chrono>
 #include <deque>
+#include <limits>
 #include <memory>
 #include <mutex>
 #include <pluginlib/class_list_macros.hpp>
@@ -431,10 +432,14 @@ class GraphLocalizerNodelet : public nodelet::Nodelet {
       s.pose.pose.position.x = u.pose.x;
       s.pose.pose.position.y = u.pose.y;
       s.pose.pose.orientation = yawQuaternion(u.pose.yaw);
-      const int idx[3] = {0, 1, 5};  // AMCL's layout, as graph_pose
-      for (int r = 0; r < 3; ++r)
-        for (int c = 0; c < 3; ++c) s.pose.covariance[idx[r] * 6 + idx[c]] = u.covariance(r, c);
-      s.line_agreement = static_cast<float>(u.line_agreement);
+      // Covariance and line agreement only of a pose (tracking or lost); none while idle or initializing.
+      s.line_agreement = std::numeric_limits<float>::quiet_NaN();
+      if (u.has_pose) {
+        const int idx[3] = {0, 1, 5};  // AMCL's layout, as graph_pose
+        for (int r = 0; r < 3; ++r)
+          for (int c = 0; c < 3; ++c) s.pose.covariance[idx[r] * 6 + idx[c]] = u.covariance(r, c);
+        s.line_agreement = static_cast<float>(u.line_agreement);
+      }
       last_published_state_ = localizer_->state();
     } else {
       s.state = LocalizationStatus::IDLE;
