@@ -102,7 +102,8 @@ if(CATKIN_ENABLE_TESTING)
 
   catkin_add_gtest(test_round_trip test/test_round_trip.cpp)
   target_link_libraries(test_round_trip ogm2pgbm_core gtest_main)
-  target_compile_definitions(test_round_trip PRIVATE ${OGM2PGBM_TEST_DEFINITIONS})
+  target_compile_definitions(test_round_trip PRIVATE ${OGM2PGBM_TEST_DEFINITIONS}
+    MAPS_DIR="${CMAKE_CURRENT_SOURCE_DIR}/../../maps")
 
   find_package(rostest REQUIRED)
   add_rostest_gtest(test_bag_playback test/bag_playback.test test/test_bag_playback.cpp)

@@ -222,6 +222,35 @@ std::string sensorTypeName(pb::SensorId::SensorType type) {
   }
 }
 
+// The options entry of one trajectory: its sensors and what we model of its 2D builder options.
+TrajectoryBuilderRecord fromProto(const pb::TrajectoryBuilderOptionsWithSensorIds& o) {
+  TrajectoryBuilderRecord r;
+  r.sensors.clear();
+  for (const auto& s : o.sensor_id())
+    r.sensors.push_back({static_cast<TrajectoryBuilderRecord::SensorId::Type>(s.type()), s.id()});
+  const pb::TrajectoryBuilderOptions& t = o.trajectory_builder_options();
+  r.collate_fixed_frame = t.collate_fixed_frame();
+  r.has_2d_options = t.has_trajectory_builder_2d_options();
+  if (!r.has_2d_options) return r;
+  const pb::LocalTrajectoryBuilderOptions2D& b = t.trajectory_builder_2d_options();
+  r.min_range = b.min_range();
+  r.max_range = b.max_range();
+  r.missing_data_ray_length = b.missing_data_ray_length();
+  r.num_accumulated_range_data = b.num_accumulated_range_data();
+  r.voxel_filter_size = b.voxel_filter_size();
+  r.motion_filter_max_time_seconds = b.motion_filter_options().max_time_seconds();
+  r.motion_filter_max_distance_meters = b.motion_filter_options().max_distance_meters();
+  r.motion_filter_max_angle_radians = b.motion_filter_options().max_angle_radians();
+  r.num_range_data = b.submaps_options().num_range_data();
+  r.resolution = b.submaps_options().grid_options_2d().resolution();
+  const auto& inserter = b.submaps_options().range_data_inserter_options().probability_grid_range_data_inserter_options_2d();
+  r.hit_probability = inserter.hit_probability();
+  r.miss_probability = inserter.miss_probability();
+  r.insert_free_space = inserter.insert_free_space();
+  r.use_imu_data = b.use_imu_data();
+  return r;
+}
+
 }  // namespace
 
 namespace {
@@ -269,6 +298,7 @@ PoseGraphMap readRecords(RecordReader& reader, const std::string& path, Pbstream
         for (const auto& s : o.sensor_id())
           sensors += (sensors.empty() ? "" : ", ") + sensorTypeName(s.type()) + " " + s.id();
         info.trajectory_sensors.push_back(sensors);
+        map.builder_options.push_back(fromProto(o));
       }
       have_options = true;
       continue;

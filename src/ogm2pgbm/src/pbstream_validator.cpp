@@ -1,5 +1,6 @@
 #include "ogm2pgbm/pbstream_validator.h"
 
+#include <algorithm>
 #include <cmath>
 #include <map>
 #include <set>
@@ -120,6 +121,9 @@ ValidationReport validate(const PoseGraphMap& map, const PbstreamReadInfo* info,
   if (map.format_version != 1 && map.format_version != 2)
     f.error("unsupported serialization format version " + std::to_string(map.format_version) + " (expected 1 or 2)", "");
   if (map.num_trajectories < 0) f.error("num_trajectories is negative", std::to_string(map.num_trajectories));
+  if (map.builder_options.size() > static_cast<size_t>(std::max(0, map.num_trajectories)))
+    f.error("more trajectory builder options than trajectories",
+            std::to_string(map.builder_options.size()) + " for " + std::to_string(map.num_trajectories));
 
   auto trajectoryOk = [&](int trajectory_id) { return trajectory_id >= 0 && trajectory_id < map.num_trajectories; };
 

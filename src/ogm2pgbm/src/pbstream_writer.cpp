@@ -3,6 +3,7 @@
 #include <zlib.h>
 
 #include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -65,6 +66,90 @@ void toProto(const SubmapGrid& g, pb::Grid2D* out) {
   out->mutable_probability_grid_2d();
   out->set_min_correspondence_cost(g.min_correspondence_cost);
   out->set_max_correspondence_cost(g.max_correspondence_cost);
+}
+
+void toProto(const TrajectoryBuilderRecord& r, pb::TrajectoryBuilderOptionsWithSensorIds* out) {
+  for (const auto& id : r.sensors) {
+    pb::SensorId* sensor = out->add_sensor_id();
+    sensor->set_type(static_cast<pb::SensorId::SensorType>(static_cast<int>(id.type)));
+    sensor->set_id(id.id);
+  }
+  pb::TrajectoryBuilderOptions* t = out->mutable_trajectory_builder_options();
+  t->set_collate_fixed_frame(r.collate_fixed_frame);
+  if (!r.has_2d_options) return;
+  // Every option of Cartographer's stock 2D configuration (trajectory_builder_2d.lua), as a real run records
+  // it; the record's values where it has them.
+  pb::LocalTrajectoryBuilderOptions2D* b = t->mutable_trajectory_builder_2d_options();
+  b->set_min_range(r.min_range);
+  b->set_max_range(r.max_range);
+  b->set_min_z(-0.8f);
+  b->set_max_z(2.0f);
+  b->set_missing_data_ray_length(r.missing_data_ray_length);
+  b->set_num_accumulated_range_data(r.num_accumulated_range_data);
+  b->set_voxel_filter_size(r.voxel_filter_size);
+  auto voxel = [](pb::AdaptiveVoxelFilterOptions* v, float max_length, float min_num_points, float max_range) {
+    v->set_max_length(max_length);
+    v->set_min_num_points(min_num_points);
+    v->set_max_range(max_range);
+  };
+  voxel(b->mutable_adaptive_voxel_filter_options(), 0.5f, 200.0f, 50.0f);
+  voxel(b->mutable_loop_closure_adaptive_voxel_filter_options(), 0.9f, 100.0f, 50.0f);
+  b->set_use_online_correlative_scan_matching(false);
+  pb::RealTimeCorrelativeScanMatcherOptions* rt = b->mutable_real_time_correlative_scan_matcher_options();
+  rt->set_linear_search_window(0.1);
+  rt->set_angular_search_window(20.0 * M_PI / 180.0);
+  rt->set_translation_delta_cost_weight(0.1);
+  rt->set_rotation_delta_cost_weight(0.1);
+  auto solver = [](pb::CeresSolverOptions* o, int iterations) {
+    o->set_use_nonmonotonic_steps(false);
+    o->set_max_num_iterations(iterations);
+    o->set_num_threads(1);
+  };
+  pb::CeresScanMatcherOptions2D* ceres = b->mutable_ceres_scan_matcher_options();
+  ceres->set_occupied_space_weight(1.0);
+  ceres->set_translation_weight(10.0);
+  ceres->set_rotation_weight(40.0);
+  solver(ceres->mutable_ceres_solver_options(), 20);
+  pb::MotionFilterOptions* motion = b->mutable_motion_filter_options();
+  motion->set_max_time_seconds(r.motion_filter_max_time_seconds);
+  motion->set_max_distance_meters(r.motion_filter_max_distance_meters);
+  motion->set_max_angle_radians(r.motion_filter_max_angle_radians);
+  b->set_imu_gravity_time_constant(10.0);
+  pb::PoseExtrapolatorOptions* extrapolator = b->mutable_pose_extrapolator_options();
+  extrapolator->set_use_imu_based(false);
+  extrapolator->mutable_constant_velocity()->set_imu_gravity_time_constant(10.0);
+  extrapolator->mutable_constant_velocity()->set_pose_queue_duration(0.001);
+  pb::ImuBasedPoseExtrapolatorOptions* imu = extrapolator->mutable_imu_based();
+  imu->set_pose_queue_duration(5.0);
+  imu->set_gravity_constant(9.806);
+  imu->set_pose_translation_weight(1.0);
+  imu->set_pose_rotation_weight(1.0);
+  imu->set_imu_acceleration_weight(1.0);
+  imu->set_imu_rotation_weight(1.0);
+  solver(imu->mutable_solver_options(), 10);
+  imu->set_odometry_translation_weight(1.0);
+  imu->set_odometry_rotation_weight(1.0);
+  pb::SubmapsOptions2D* submaps = b->mutable_submaps_options();
+  submaps->set_num_range_data(r.num_range_data);
+  submaps->mutable_grid_options_2d()->set_grid_type(pb::GridOptions2D::PROBABILITY_GRID);
+  submaps->mutable_grid_options_2d()->set_resolution(r.resolution);
+  pb::RangeDataInserterOptions* inserter = submaps->mutable_range_data_inserter_options();
+  inserter->set_range_data_inserter_type(pb::RangeDataInserterOptions::PROBABILITY_GRID_INSERTER_2D);
+  pb::ProbabilityGridRangeDataInserterOptions2D* p = inserter->mutable_probability_grid_range_data_inserter_options_2d();
+  p->set_hit_probability(r.hit_probability);
+  p->set_miss_probability(r.miss_probability);
+  p->set_insert_free_space(r.insert_free_space);
+  pb::TSDFRangeDataInserterOptions2D* tsdf = inserter->mutable_tsdf_range_data_inserter_options_2d();
+  tsdf->set_truncation_distance(0.3);
+  tsdf->set_maximum_weight(10.0);
+  tsdf->set_update_free_space(false);
+  tsdf->mutable_normal_estimation_options()->set_num_normal_samples(4);
+  tsdf->mutable_normal_estimation_options()->set_sample_radius(0.5f);
+  tsdf->set_project_sdf_distance_to_scan_normal(true);
+  tsdf->set_update_weight_range_exponent(0);
+  tsdf->set_update_weight_angle_scan_normal_to_ray_kernel_bandwidth(0.5);
+  tsdf->set_update_weight_distance_cell_to_hit_kernel_bandwidth(0.5);
+  b->set_use_imu_data(r.use_imu_data);
 }
 
 // gzip (not raw zlib): windowBits 15 + 16 selects the gzip wrapper, as Cartographer's reader expects.
@@ -175,6 +260,10 @@ void writeRecords(const PoseGraphMap& map, std::ofstream* out, const std::string
     pb::AllTrajectoryBuilderOptions* all = data.mutable_all_trajectory_builder_options();
     for (int t = 0; t < num_trajectories; ++t) {
       pb::TrajectoryBuilderOptionsWithSensorIds* o = all->add_options_with_sensor_ids();
+      if (static_cast<size_t>(t) < map.builder_options.size()) {
+        toProto(map.builder_options[t], o);
+        continue;
+      }
       pb::SensorId* sensor = o->add_sensor_id();
       sensor->set_type(pb::SensorId::RANGE);
       sensor->set_id("scan");

@@ -202,13 +202,33 @@ Ogm2PgbmResult Ogm2PgbmPipeline::run(const bim_map_server::OccupancyMap& map) co
                          static_cast<float>(r.scans[i][b].range * std::sin(a)), 0.0f);
       }
     in.node_points[i] = voxelFilter(pts, options_.node_voxel_size);
-    in.timestamps[i] = toUniversalTicks(r.times[r.node_poses[i]]);
+    in.timestamps[i] = options_.node_timestamps == NodeTimestamps::kUnixEpoch
+                           ? kUtsEpochOffsetTicks + static_cast<int64_t>(i)
+                           : toUniversalTicks(r.times[r.node_poses[i]]);
   });
   SubmapOptions submap_options = options_.submaps;
   if (submap_options.resolution <= 0.0) submap_options.resolution = std::max(map.resolution, options_.min_auto_resolution);
   // Submap cells on the map's own lattice (exact when the resolutions agree and the map is not rotated).
   submap_options.lattice_origin = {map.origin_x, map.origin_y};
+  LatticeReference reference;
+  if (submap_options.grid_model == GridModel::kKnown) {
+    reference = LatticeReference::fromMap(map, submap_options.resolution, submap_options.lattice_origin,
+                                          options_.free_space.free_max, options_.free_space.occupied_min);
+    in.reference = &reference;
+  }
   r.map = SubmapBuilder(submap_options, options_.threads).build(in);
+  // What a Cartographer run of the virtual robot records: its 2D options with this run's values.
+  TrajectoryBuilderRecord record;
+  record.sensors = {{TrajectoryBuilderRecord::SensorId::Type::kRange, "scan"},
+                    {TrajectoryBuilderRecord::SensorId::Type::kOdometry, "odom"}};
+  record.min_range = static_cast<float>(options_.sensor.range_min);
+  record.max_range = static_cast<float>(options_.sensor.range_max);
+  record.motion_filter_max_distance_meters = options_.waypoints.spacing;
+  record.num_range_data = submap_options.num_range_data;
+  record.resolution = static_cast<float>(submap_options.resolution);
+  record.hit_probability = submap_options.hit_probability;
+  record.miss_probability = submap_options.miss_probability;
+  r.map.builder_options = {record};
   stage("submaps");
   report("done", 1.0);
   return r;

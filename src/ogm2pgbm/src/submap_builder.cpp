@@ -15,15 +15,62 @@ float probabilityFromOdds(float o) { return o / (1.0f + o); }
 
 }  // namespace
 
+LatticeReference LatticeReference::fromMap(const bim_map_server::OccupancyMap& map, double resolution,
+                                           const Eigen::Vector2d& lattice_origin, int free_max, int occupied_min) {
+  if (!(resolution > 0.0)) throw std::invalid_argument("LatticeReference: the resolution must be > 0");
+  LatticeReference r;
+  r.resolution_ = resolution;
+  r.lattice_origin_ = lattice_origin;
+  if (map.empty()) return r;
+  const double c = std::cos(map.origin_yaw), s = std::sin(map.origin_yaw);
+  auto world = [&](double mx, double my) {  // map-grid metres -> world
+    return Eigen::Vector2d(map.origin_x + c * mx - s * my, map.origin_y + s * mx + c * my);
+  };
+  // The lattice cells under the map's four corners bound it.
+  const double w = map.width * map.resolution, h = map.height * map.resolution;
+  Eigen::Vector2d lo = world(0, 0), hi = lo;
+  for (const Eigen::Vector2d& p : {world(w, 0), world(0, h), world(w, h)}) lo = lo.cwiseMin(p), hi = hi.cwiseMax(p);
+  r.x0_ = static_cast<int>(std::floor((lo.x() - lattice_origin.x()) / resolution)) - 1;
+  r.y0_ = static_cast<int>(std::floor((lo.y() - lattice_origin.y()) / resolution)) - 1;
+  r.nx_ = static_cast<int>(std::floor((hi.x() - lattice_origin.x()) / resolution)) + 2 - r.x0_;
+  r.ny_ = static_cast<int>(std::floor((hi.y() - lattice_origin.y()) / resolution)) + 2 - r.y0_;
+  r.cls_.assign(static_cast<size_t>(r.nx_) * r.ny_, kUnknown);
+  // Every map cell marks the lattice cells under s x s sample points of it: its centre when the lattice is as
+  // fine or coarser (each map cell then lies in one lattice cell, exactly so on the map's own lattice), enough
+  // points to reach every lattice cell when it is finer.
+  const int k = std::max(1, static_cast<int>(std::ceil(map.resolution / resolution - 1e-9)));
+  const double inv = 1.0 / resolution;
+  for (int y = 0; y < map.height; ++y)
+    for (int x = 0; x < map.width; ++x) {
+      const int v = map.at(x, y);
+      const uint8_t cls = v >= occupied_min ? kWall : (v >= 0 && v <= free_max ? kFree : kUnknown);
+      if (cls == kUnknown) continue;
+      for (int sy = 0; sy < k; ++sy)
+        for (int sx = 0; sx < k; ++sx) {
+          const Eigen::Vector2d p = world((x + (sx + 0.5) / k) * map.resolution, (y + (sy + 0.5) / k) * map.resolution);
+          const int ix = static_cast<int>(std::floor((p.x() - lattice_origin.x()) * inv)) - r.x0_;
+          const int iy = static_cast<int>(std::floor((p.y() - lattice_origin.y()) * inv)) - r.y0_;
+          uint8_t& cell = r.cls_[static_cast<size_t>(iy) * r.nx_ + ix];
+          cell = std::max(cell, cls);  // wall over free over unknown
+        }
+    }
+  return r;
+}
+
 ProbabilityGridBuilder::ProbabilityGridBuilder(double resolution, const Eigen::Vector2d& min_corner,
                                                const Eigen::Vector2d& max_corner, double hit_probability,
-                                               double miss_probability, const Eigen::Vector2d& lattice_origin)
+                                               double miss_probability, const Eigen::Vector2d& lattice_origin,
+                                               const LatticeReference* reference)
     : resolution_(resolution),
       lattice_origin_(lattice_origin),
       hit_odds_(odds(static_cast<float>(hit_probability))),
       miss_odds_(odds(static_cast<float>(miss_probability))),
       hit_p_(static_cast<float>(hit_probability)),
-      miss_p_(static_cast<float>(miss_probability)) {
+      miss_p_(static_cast<float>(miss_probability)),
+      reference_(reference) {
+  if (reference_ && (std::abs(reference_->resolution() - resolution) > 1e-12 * resolution ||
+                     (reference_->latticeOrigin() - lattice_origin).norm() > 1e-9))
+    throw std::invalid_argument("ProbabilityGridBuilder: the reference lies on another lattice");
   const Eigen::Vector2d lo = min_corner - lattice_origin, hi = max_corner - lattice_origin;
   x0_ = static_cast<int>(std::floor(lo.x() / resolution)) - 1;
   y0_ = static_cast<int>(std::floor(lo.y() / resolution)) - 1;
@@ -31,15 +78,22 @@ ProbabilityGridBuilder::ProbabilityGridBuilder(double resolution, const Eigen::V
   ny_ = static_cast<int>(std::floor(hi.y() / resolution)) + 2 - y0_;
   const size_t n = static_cast<size_t>(nx_) * ny_;
   p_.assign(n, 0.0f);
-  seen_.assign(n, 0);
+  seen_.assign(reference_ ? 0 : n, 0);  // the once-per-scan stamps of the odds updates
 }
 
 void ProbabilityGridBuilder::update(int ix, int iy, bool hit) {
   if (ix < 0 || iy < 0 || ix >= nx_ || iy >= ny_) return;
   const size_t i = static_cast<size_t>(iy) * nx_ + ix;
+  const float pmin = 1.0f - kMaxCorrespondenceCost, pmax = 1.0f - kMinCorrespondenceCost;
+  if (reference_) {  // touched: the cell states what the reference says (hit or miss alike)
+    if (p_[i] == 0.0f) {
+      const LatticeReference::Class cls = reference_->at(x0_ + ix, y0_ + iy);
+      p_[i] = cls == LatticeReference::kWall ? pmax : cls == LatticeReference::kFree ? pmin : 0.0f;
+    }
+    return;
+  }
   if (seen_[i] == stamp_) return;  // once per scan
   seen_[i] = stamp_;
-  const float pmin = 1.0f - kMaxCorrespondenceCost, pmax = 1.0f - kMinCorrespondenceCost;
   if (p_[i] == 0.0f) {
     p_[i] = hit ? hit_p_ : miss_p_;
   } else {
@@ -159,6 +213,13 @@ PoseGraphMap SubmapBuilder::build(const SubmapBuildInput& in) const {
     if (starts[s + 1] > starts[s])
       for (const auto& r : submapRanges(starts[s], starts[s + 1] - starts[s])) ranges.push_back(r);
 
+  const bool known = options_.grid_model == GridModel::kKnown;
+  if (known && !in.reference)
+    throw std::invalid_argument("SubmapBuilder: the known-cells grid model needs a reference map (SubmapBuildInput::reference)");
+  // Checked here, not only by each grid builder: those run on worker threads.
+  if (known && (std::abs(in.reference->resolution() - options_.resolution) > 1e-12 * options_.resolution ||
+                (in.reference->latticeOrigin() - options_.lattice_origin).norm() > 1e-9))
+    throw std::invalid_argument("SubmapBuilder: the reference map lies on another lattice than the submaps");
   map.submaps.resize(ranges.size());
   parallelFor(ranges.size(), threads_, [&](size_t k) {
     const auto [first, last] = ranges[k];
@@ -170,7 +231,7 @@ PoseGraphMap SubmapBuilder::build(const SubmapBuildInput& in) const {
       for (const auto& p : in.scans[i].misses) lo = lo.cwiseMin(p), hi = hi.cwiseMax(p);
     }
     ProbabilityGridBuilder grid(options_.resolution, lo, hi, options_.hit_probability, options_.miss_probability,
-                                options_.lattice_origin);
+                                options_.lattice_origin, known ? in.reference : nullptr);
     for (size_t i = first; i < last; ++i) grid.insert(in.scans[i]);
     Submap& submap = map.submaps[k];
     submap.id = {0, static_cast<int>(k)};

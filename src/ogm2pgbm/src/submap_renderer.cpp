@@ -1,5 +1,7 @@
 #include "ogm2pgbm/submap_renderer.h"
 
+#include "ogm2pgbm/free_space_mask.h"
+
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -61,10 +63,15 @@ std::vector<Eigen::Vector2d> knownCorners(const SubmapGrid& g) {
   return {{a.x() + h, a.y() + h}, {b.x() - h, a.y() + h}, {a.x() + h, b.y() - h}, {b.x() - h, b.y() - h}};
 }
 
-}  // namespace
-
-bim_map_server::OccupancyMap renderSubmaps(const PoseGraphMap& map, const SubmapRenderOptions& options) {
+// The submaps to draw and the output grid's placement.
+struct Prepared {
   std::vector<Source> sources;
+  RenderFrame frame;
+};
+
+Prepared prepare(const PoseGraphMap& map, const SubmapRenderOptions& options) {
+  Prepared out;
+  std::vector<Source>& sources = out.sources;
   double finest = std::numeric_limits<double>::infinity();
   for (const Submap& s : map.submaps) {
     if (!s.finished && !options.include_unfinished) continue;
@@ -77,7 +84,7 @@ bim_map_server::OccupancyMap renderSubmaps(const PoseGraphMap& map, const Submap
     finest = std::min(finest, s.grid.resolution);
   }
 
-  RenderFrame frame;
+  RenderFrame& frame = out.frame;
   if (options.frame) {
     frame = *options.frame;
     if (!(frame.resolution > 0.0) || frame.width <= 0 || frame.height <= 0)
@@ -112,51 +119,132 @@ bim_map_server::OccupancyMap renderSubmaps(const PoseGraphMap& map, const Submap
   if (static_cast<double>(frame.width) * frame.height > static_cast<double>(options.max_cells))
     throw std::invalid_argument("rendering would need " + std::to_string(frame.width) + " x " +
                                 std::to_string(frame.height) + " cells (more than max_cells)");
+  return out;
+}
 
+// Calls visit(x, y, p) for every output cell a submap knows, with p its probability there: the most occupied of
+// k x k samples per output cell (k = 1: the cell centre's submap cell).
+template <typename Visit>
+void forEachKnownCell(const Source& src, const RenderFrame& frame, int k, Visit&& visit) {
+  const SubmapGrid& g = src.submap->grid;
+  const Pose2 output_from_cells{frame.origin_x, frame.origin_y, frame.origin_yaw};  // cell grid frame -> output
+  const Pose2 cells_from_output = output_from_cells.inverse();
+  const double res = frame.resolution;
+  // Output cells covered by this submap's known box (bounding box in output cell coordinates).
+  double lo_x = std::numeric_limits<double>::infinity(), lo_y = lo_x, hi_x = -lo_x, hi_y = -lo_x;
+  for (const Eigen::Vector2d& c : knownCorners(g)) {
+    const Eigen::Vector2d q = cells_from_output.apply(src.output_from_grid.apply(c)) / res;
+    lo_x = std::min(lo_x, q.x()), lo_y = std::min(lo_y, q.y());
+    hi_x = std::max(hi_x, q.x()), hi_y = std::max(hi_y, q.y());
+  }
+  // Clamped before the int conversion: a far-away submap must not overflow it.
+  auto cell = [](double v, int size) { return static_cast<int>(std::floor(std::clamp(v, -1.0, double(size)))); };
+  const int x0 = std::max(0, cell(lo_x, frame.width)), x1 = std::min(frame.width - 1, cell(hi_x, frame.width));
+  const int y0 = std::max(0, cell(lo_y, frame.height)), y1 = std::min(frame.height - 1, cell(hi_y, frame.height));
+  if (x0 > x1 || y0 > y1) return;
+  for (int y = y0; y <= y1; ++y) {
+    for (int x = x0; x <= x1; ++x) {
+      double best = -1.0;
+      for (int sy = 0; sy < k; ++sy) {
+        for (int sx = 0; sx < k; ++sx) {
+          const Eigen::Vector2d in_cells((x + (sx + 0.5) / k) * res, (y + (sy + 0.5) / k) * res);
+          const Eigen::Vector2d local = src.grid_from_output.apply(output_from_cells.apply(in_cells));
+          int xi, yi;
+          if (!g.cellIndex(local, &xi, &yi)) continue;
+          best = std::max(best, g.probability(xi, yi));
+        }
+      }
+      if (best >= 0.0) visit(x, y, best);  // unknown in this submap otherwise
+    }
+  }
+}
+
+// pixman's rounded a * b / 255 of 8-bit values (cairo composites with it).
+int multiplyUnit8(int a, int b) {
+  const int t = a * b + 0x80;
+  return (t + (t >> 8)) >> 8;
+}
+
+}  // namespace
+
+int cartographerLogOddsInteger(double probability) {
+  const double lo = logOdds(1.0 - kMaxCorrespondenceCost), hi = logOdds(1.0 - kMinCorrespondenceCost);
+  const double p = std::clamp(probability, 1.0 - static_cast<double>(kMaxCorrespondenceCost),
+                              1.0 - static_cast<double>(kMinCorrespondenceCost));
+  return std::clamp(static_cast<int>(std::lround((logOdds(p) - lo) * 254.0 / (hi - lo))) + 1, 1, 255);
+}
+
+CartographerPainting paintLikeCartographer(const PoseGraphMap& map, const SubmapRenderOptions& options) {
+  const Prepared prepared = prepare(map, options);
+  CartographerPainting out;
+  out.frame = prepared.frame;
+  const size_t n = static_cast<size_t>(out.frame.width) * out.frame.height;
+  out.grey.assign(n, 128);  // the painter's background: red 0.5
+  out.observed.assign(n, 0);
+  for (const Source& src : prepared.sources) {  // in id order, each over the ones before
+    forEachKnownCell(src, out.frame, 1, [&](int x, int y, double p) {
+      const size_t i = static_cast<size_t>(y) * out.frame.width + x;
+      const int delta = 128 - cartographerLogOddsInteger(p);
+      // Premultiplied (value, alpha): free (delta > 0) is (delta, 0), added; occupied is (0, -delta), which
+      // scales what is below by 1 - alpha / 255; p 0.5 exactly is (0, 1). Cairo's OVER saturates at 255.
+      const int value = delta > 0 ? delta : 0;
+      const int alpha = delta > 0 ? 0 : (delta < 0 ? -delta : 1);
+      out.grey[i] = static_cast<uint8_t>(std::min(255, value + multiplyUnit8(out.grey[i], 255 - alpha)));
+      out.observed[i] = 1;
+    });
+  }
+  return out;
+}
+
+CartographerRenderCheck checkCartographerRendering(const PoseGraphMap& map, const bim_map_server::OccupancyMap& ogm,
+                                                   SubmapRenderOptions options, double occupied_threshold,
+                                                   double free_threshold) {
+  options.frame = RenderFrame::of(ogm);
+  const CartographerPainting paint = paintLikeCartographer(map, options);
+  const FreeSpace space = FreeSpaceMask().compute(ogm);
+  CartographerRenderCheck check;
+  auto inside = [&](int x, int y) { return ogm.inside(x, y) && space.inside(y, x) != 0; };
+  for (int y = 0; y < ogm.height; ++y)
+    for (int x = 0; x < ogm.width; ++x) {
+      const size_t i = ogm.index(x, y);
+      const bool painted = paint.observed[i] != 0;
+      if (inside(x, y)) {
+        ++check.free_cells;
+        check.free_cells_free += painted && paint.occupancy(i) <= free_threshold;
+      } else if (space.occupied(y, x) &&
+                 (inside(x - 1, y) || inside(x + 1, y) || inside(x, y - 1) || inside(x, y + 1))) {
+        ++check.wall_faces;
+        check.wall_faces_occupied += painted && paint.occupancy(i) >= occupied_threshold;
+      }
+    }
+  return check;
+}
+
+bim_map_server::OccupancyMap renderSubmaps(const PoseGraphMap& map, const SubmapRenderOptions& options) {
+  if (options.painting == SubmapPainting::kCartographer) {
+    const CartographerPainting paint = paintLikeCartographer(map, options);
+    const RenderFrame& f = paint.frame;
+    bim_map_server::OccupancyMap out(f.width, f.height, f.resolution, f.origin_x, f.origin_y);
+    out.origin_yaw = f.origin_yaw;
+    for (size_t i = 0; i < out.data.size(); ++i)
+      if (paint.observed[i]) out.data[i] = static_cast<int8_t>(std::lround(paint.occupancy(i) * 100.0));
+    return out;
+  }
+  const Prepared prepared = prepare(map, options);
+  const RenderFrame& frame = prepared.frame;
   bim_map_server::OccupancyMap out(frame.width, frame.height, frame.resolution, frame.origin_x, frame.origin_y);
   out.origin_yaw = frame.origin_yaw;
   const size_t n = static_cast<size_t>(frame.width) * frame.height;
   std::vector<float> evidence(n, 0.f);
   std::vector<uint8_t> observed(n, 0);
-  const Pose2 output_from_cells{frame.origin_x, frame.origin_y, frame.origin_yaw};  // cell grid frame -> output
-  const Pose2 cells_from_output = output_from_cells.inverse();
-  const double res = frame.resolution;
-
-  for (const Source& src : sources) {
-    const SubmapGrid& g = src.submap->grid;
-    // Output cells covered by this submap's known box (bounding box in output cell coordinates).
-    double lo_x = std::numeric_limits<double>::infinity(), lo_y = lo_x, hi_x = -lo_x, hi_y = -lo_x;
-    for (const Eigen::Vector2d& c : knownCorners(g)) {
-      const Eigen::Vector2d q = cells_from_output.apply(src.output_from_grid.apply(c)) / res;
-      lo_x = std::min(lo_x, q.x()), lo_y = std::min(lo_y, q.y());
-      hi_x = std::max(hi_x, q.x()), hi_y = std::max(hi_y, q.y());
-    }
-    // Clamped before the int conversion: a far-away submap must not overflow it.
-    auto cell = [](double v, int size) { return static_cast<int>(std::floor(std::clamp(v, -1.0, double(size)))); };
-    const int x0 = std::max(0, cell(lo_x, frame.width)), x1 = std::min(frame.width - 1, cell(hi_x, frame.width));
-    const int y0 = std::max(0, cell(lo_y, frame.height)), y1 = std::min(frame.height - 1, cell(hi_y, frame.height));
-    if (x0 > x1 || y0 > y1) continue;
-
-    const int k = std::max(1, static_cast<int>(std::ceil(res / g.resolution - 1e-9)));  // samples per axis
-    for (int y = y0; y <= y1; ++y) {
-      for (int x = x0; x <= x1; ++x) {
-        double best = -1.0;
-        for (int sy = 0; sy < k; ++sy) {
-          for (int sx = 0; sx < k; ++sx) {
-            const Eigen::Vector2d in_cells((x + (sx + 0.5) / k) * res, (y + (sy + 0.5) / k) * res);
-            const Eigen::Vector2d local = src.grid_from_output.apply(output_from_cells.apply(in_cells));
-            int xi, yi;
-            if (!g.cellIndex(local, &xi, &yi)) continue;
-            best = std::max(best, g.probability(xi, yi));
-          }
-        }
-        if (best < 0.0) continue;  // unknown in this submap
-        const double p = std::clamp(best, 1.0 - kMaxCorrespondenceCost, 1.0 - kMinCorrespondenceCost);
-        const size_t i = out.index(x, y);
-        evidence[i] += static_cast<float>(logOdds(p));
-        observed[i] = 1;
-      }
-    }
+  for (const Source& src : prepared.sources) {
+    const int k = std::max(1, static_cast<int>(std::ceil(frame.resolution / src.submap->grid.resolution - 1e-9)));
+    forEachKnownCell(src, frame, k, [&](int x, int y, double best) {
+      const double p = std::clamp(best, 1.0 - kMaxCorrespondenceCost, 1.0 - kMinCorrespondenceCost);
+      const size_t i = out.index(x, y);
+      evidence[i] += static_cast<float>(logOdds(p));
+      observed[i] = 1;
+    });
   }
 
   const double free_l = logOdds(options.free_threshold), occupied_l = logOdds(options.occupied_threshold);

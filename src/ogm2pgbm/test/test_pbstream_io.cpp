@@ -282,6 +282,61 @@ TEST(PbstreamRoundTrip, ReadsBackWhatItWrote) {
   EXPECT_TRUE(validate(back, &info).ok()) << validate(back, &info).toString();
 }
 
+TEST(PbstreamReader, ReadsTheBuilderOptionsARealRunRecorded) {
+  const PoseGraphMap map = readPbstream(kCartographerFile);
+  ASSERT_EQ(map.builder_options.size(), 1u);
+  const TrajectoryBuilderRecord& b = map.builder_options[0];
+  ASSERT_EQ(b.sensors.size(), 2u);
+  EXPECT_EQ(b.sensors[0].type, TrajectoryBuilderRecord::SensorId::Type::kRange);
+  EXPECT_EQ(b.sensors[0].id, "scan");
+  EXPECT_EQ(b.sensors[1].type, TrajectoryBuilderRecord::SensorId::Type::kOdometry);
+  EXPECT_EQ(b.sensors[1].id, "odom");
+  EXPECT_TRUE(b.has_2d_options);
+  EXPECT_EQ(b.num_range_data, 90);
+  EXPECT_FLOAT_EQ(b.resolution, 0.05f);
+  EXPECT_DOUBLE_EQ(b.hit_probability, 0.55);
+  EXPECT_DOUBLE_EQ(b.miss_probability, 0.49);
+  EXPECT_TRUE(b.insert_free_space);
+  EXPECT_DOUBLE_EQ(b.motion_filter_max_distance_meters, 0.2);
+  EXPECT_NEAR(b.motion_filter_max_angle_radians, M_PI / 180.0, 1e-12);
+  EXPECT_DOUBLE_EQ(b.motion_filter_max_time_seconds, 5.0);
+  EXPECT_FLOAT_EQ(b.max_range, 30.0f);
+  EXPECT_EQ(b.num_accumulated_range_data, 1);
+  EXPECT_TRUE(b.collate_fixed_frame);
+}
+
+TEST(PbstreamRoundTrip, WritesTheBuilderOptionsAsARealRunRecordsThem) {
+  PoseGraphMap map = smallMap();
+  TrajectoryBuilderRecord record;
+  record.sensors.push_back({TrajectoryBuilderRecord::SensorId::Type::kOdometry, "odom"});
+  record.max_range = 15.0f;
+  record.resolution = 0.035323f;
+  record.num_range_data = 45;
+  map.builder_options = {record};
+  const std::string path = scratchDir() + "/with_options.pbstream";
+  writePbstream(map, path);
+  PbstreamReadInfo info;
+  const PoseGraphMap back = readPbstream(path, {}, &info);
+  EXPECT_EQ(info.trajectory_sensors[0], "RANGE scan, ODOMETRY odom");
+  ASSERT_EQ(back.builder_options.size(), 1u);
+  const TrajectoryBuilderRecord& b = back.builder_options[0];
+  EXPECT_TRUE(b.has_2d_options);
+  EXPECT_FLOAT_EQ(b.max_range, 15.0f);
+  EXPECT_FLOAT_EQ(b.resolution, 0.035323f);
+  EXPECT_EQ(b.num_range_data, 45);
+  EXPECT_DOUBLE_EQ(b.motion_filter_max_distance_meters, 0.2);
+  EXPECT_DOUBLE_EQ(b.hit_probability, 0.55);
+  // The options record carries the stock configuration around these values: about the size of a real run's
+  // (763 bytes with its 3D options, which a 2D run never reads and we leave out).
+  const std::vector<std::string> payloads = writtenPayloads(path);
+  EXPECT_GT(payloads[2].size(), 300u);
+  // Without a record: an empty options message, as before (it loads as well).
+  map.builder_options.clear();
+  writePbstream(map, path);
+  EXPECT_FALSE(readPbstream(path).builder_options.at(0).has_2d_options);
+  EXPECT_LT(writtenPayloads(path)[2].size(), 20u);
+}
+
 TEST(PbstreamReader, ReadsBytesInMemoryLikeTheFile) {
   const PoseGraphMap map = smallMap();
   const std::string path = scratchDir() + "/in_memory.pbstream";

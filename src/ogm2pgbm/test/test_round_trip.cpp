@@ -1,7 +1,9 @@
-// OGM -> pose-graph map -> pbstream -> rendered OGM reproduces the input on the original project's maps.
+// OGM -> pose-graph map -> pbstream -> rendered OGM reproduces the input on the original project's maps and a
+// bundled IFC storey, with our renderer and with Cartographer's painter.
 #include <gtest/gtest.h>
 #include <unistd.h>
 
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 
@@ -21,6 +23,7 @@ struct RoundTrip {
   double visible_occupied_recovered = 0.0;  // fraction of wall cells seen from inside, recovered within 1 cell
   double free_turned_occupied = 0.0;        // fraction of free cells rendered occupied
   size_t visible_occupied = 0, free = 0;
+  CartographerRenderCheck cartographer;     // how cartographer_pbstream_to_ros_map's painter shows the file
 };
 
 RoundTrip roundTrip(const std::string& yaml, const Ogm2PgbmOptions& options = {}) {
@@ -31,6 +34,38 @@ RoundTrip roundTrip(const std::string& yaml, const Ogm2PgbmOptions& options = {}
   const PoseGraphMap back = readPbstream(path);
   std::filesystem::remove(path);
   EXPECT_TRUE(validate(back).ok());
+  // Layout as Cartographer's 2D defaults make it: a submap every num_range_data (90) nodes, each holding up to
+  // twice that (two active submaps overlapping by half), nodes 0.2 m apart (its motion filter distance).
+  const int n = options.submaps.num_range_data;
+  for (size_t k = 0; k < back.submaps.size(); ++k) {
+    EXPECT_LE(back.submaps[k].num_range_data, 2 * n);
+    if (k + 1 < back.submaps.size()) {
+      EXPECT_EQ(back.submaps[k].num_range_data, 2 * n) << "submap " << k;
+    }
+  }
+  EXPECT_NEAR(std::hypot(back.nodes[1].global_pose.translation.x() - back.nodes[0].global_pose.translation.x(),
+                         back.nodes[1].global_pose.translation.y() - back.nodes[0].global_pose.translation.y()),
+              options.waypoints.spacing, 0.05);
+  // Node k at the Unix epoch + k ticks: earlier than any live ROS time, node 0 at start_trajectory's ros::Time(0).
+  if (options.node_timestamps == NodeTimestamps::kUnixEpoch) {
+    size_t stamped = 0;
+    for (size_t k = 0; k < back.nodes.size(); ++k) stamped += back.nodes[k].timestamp == kUtsEpochOffsetTicks + int64_t(k);
+    EXPECT_EQ(stamped, back.nodes.size());
+  }
+  // The builder options a Cartographer run of this drive records, read back.
+  EXPECT_EQ(back.builder_options.size(), 1u);
+  if (!back.builder_options.empty()) {
+    const TrajectoryBuilderRecord& b = back.builder_options[0];
+    EXPECT_TRUE(b.has_2d_options);
+    EXPECT_EQ(b.num_range_data, n);
+    EXPECT_NEAR(b.resolution, back.submaps[0].grid.resolution, 1e-6);
+    EXPECT_NEAR(b.motion_filter_max_distance_meters, options.waypoints.spacing, 1e-12);
+    EXPECT_NEAR(b.max_range, options.sensor.range_max, 1e-6);
+    EXPECT_EQ(b.sensors.size(), 2u);
+    if (b.sensors.size() == 2) {
+      EXPECT_EQ(b.sensors[1].type, TrajectoryBuilderRecord::SensorId::Type::kOdometry);
+    }
+  }
   SubmapRenderOptions render;
   render.frame = RenderFrame::of(ogm);
   const OccupancyMap rendered = renderSubmaps(back, render);
@@ -59,6 +94,13 @@ RoundTrip roundTrip(const std::string& yaml, const Ogm2PgbmOptions& options = {}
     }
   r.visible_occupied_recovered = static_cast<double>(recovered) / r.visible_occupied;
   r.free_turned_occupied = static_cast<double>(free_occupied) / r.free;
+  SubmapRenderOptions painter;
+  painter.include_unfinished = true;  // as cartographer_pbstream_to_ros_map
+  r.cartographer = checkCartographerRendering(back, ogm, painter);
+  std::printf("%s: Cartographer's painter: %.2f %% of %zu visible wall faces occupied (p >= 0.65), %.2f %% of %zu "
+              "free cells inside free (p <= 0.196)\n",
+              yaml.c_str(), 100.0 * r.cartographer.wallFacesOccupied(), r.cartographer.wall_faces,
+              100.0 * r.cartographer.freeCellsFree(), r.cartographer.free_cells);
   std::printf("%s: %zu nodes, %zu submaps; %.2f %% of %zu visible wall cells recovered within one cell, "
               "%.3f %% of %zu free cells rendered occupied\n",
               yaml.c_str(), back.nodes.size(), back.submaps.size(), 100.0 * r.visible_occupied_recovered,
@@ -68,11 +110,18 @@ RoundTrip roundTrip(const std::string& yaml, const Ogm2PgbmOptions& options = {}
 
 }  // namespace
 
+// What cartographer_pbstream_to_ros_map must show of our file: the building's walls occupied, its free space free.
+void expectCartographerRendersTheBuilding(const RoundTrip& r) {
+  EXPECT_GE(r.cartographer.wallFacesOccupied(), 0.95);
+  EXPECT_GE(r.cartographer.freeCellsFree(), 0.97);
+}
+
 TEST(RoundTrip, ReproducesTheBimDerivedOgm) {
   const RoundTrip r = roundTrip(std::string(SHARED_DATA_DIR) + "/ogm/OGM_empty.yaml");
   EXPECT_GT(r.visible_occupied, 3000u);
   EXPECT_GE(r.visible_occupied_recovered, 0.95);
   EXPECT_LT(r.free_turned_occupied, 0.01);
+  expectCartographerRendersTheBuilding(r);
 }
 
 TEST(RoundTrip, ReproducesTheScannedOgmThatIsWhiteOutside) {
@@ -80,4 +129,24 @@ TEST(RoundTrip, ReproducesTheScannedOgmThatIsWhiteOutside) {
   EXPECT_GT(r.visible_occupied, 2000u);
   EXPECT_GE(r.visible_occupied_recovered, 0.95);
   EXPECT_LT(r.free_turned_occupied, 0.01);
+  expectCartographerRendersTheBuilding(r);
+}
+
+TEST(RoundTrip, ReproducesABundledIfcStorey) {
+  const RoundTrip r = roundTrip(std::string(MAPS_DIR) + "/AC20-FZK-Haus/AC20-FZK-Haus_Erdgeschoss.yaml");
+  EXPECT_GT(r.visible_occupied, 1000u);
+  EXPECT_GE(r.visible_occupied_recovered, 0.95);
+  EXPECT_LT(r.free_turned_occupied, 0.01);
+  expectCartographerRendersTheBuilding(r);
+}
+
+// The insertion model stays available and is what it was: SLAM-like grids in which free space crossed by few beams
+// stays grey in Cartographer's rendering (81 % of OGM_empty's free cells free with nodes 0.2 m apart, 73 % with the
+// former 0.25 m).
+TEST(RoundTrip, TheInsertionModelLeavesLittleSeenFreeSpaceGrey) {
+  Ogm2PgbmOptions options;
+  options.submaps.grid_model = GridModel::kInsertion;
+  const RoundTrip r = roundTrip(std::string(SHARED_DATA_DIR) + "/ogm/OGM_empty.yaml", options);
+  EXPECT_GE(r.visible_occupied_recovered, 0.95);  // our renderer sums the evidence: still the building
+  EXPECT_LT(r.cartographer.freeCellsFree(), 0.85);
 }

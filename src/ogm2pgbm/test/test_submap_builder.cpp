@@ -1,6 +1,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <stdexcept>
 
 #include "ogm2pgbm/submap_builder.h"
 
@@ -85,6 +86,7 @@ TEST(SubmapBuilder, ConsecutiveSubmapsOverlapByHalf) {
 TEST(SubmapBuilder, NodesConstraintsAndSegments) {
   SubmapOptions o;
   o.num_range_data = 2;
+  o.grid_model = GridModel::kInsertion;  // the layout is the same for both models
   SubmapBuildInput in;
   for (int i = 0; i < 7; ++i) {
     in.poses.push_back({0.5 * i, 1.0, 0.1 * i});
@@ -116,4 +118,78 @@ TEST(SubmapBuilder, NodesConstraintsAndSegments) {
     }
   EXPECT_NEAR(m.nodes[3].global_pose.yaw(), 0.3, 1e-12);
   EXPECT_NEAR(fromUniversalTicks(m.nodes[6].timestamp), 106.0, 1e-6);
+}
+
+// --- the known-cells grid model -------------------------------------------------------------------------
+
+namespace {
+
+// 1 x 1 m at 0.05 m: free, a wall column at x cells 10..11 (x 0.5..0.6 m), the top row unknown.
+bim_map_server::OccupancyMap wallMap() {
+  bim_map_server::OccupancyMap m(20, 20, 0.05, 0.0, 0.0, bim_map_server::kFree);
+  for (int y = 0; y < 20; ++y) m.at(10, y) = m.at(11, y) = bim_map_server::kOccupied;
+  for (int x = 0; x < 20; ++x) m.at(x, 19) = bim_map_server::kUnknown;
+  return m;
+}
+
+}  // namespace
+
+TEST(LatticeReference, ClassifiesTheMapOnTheSubmapLattice) {
+  const auto map = wallMap();
+  const LatticeReference same = LatticeReference::fromMap(map, 0.05, {0.0, 0.0});
+  EXPECT_EQ(same.at(9, 5), LatticeReference::kFree);
+  EXPECT_EQ(same.at(10, 5), LatticeReference::kWall);
+  EXPECT_EQ(same.at(11, 5), LatticeReference::kWall);
+  EXPECT_EQ(same.at(12, 5), LatticeReference::kFree);
+  EXPECT_EQ(same.at(5, 19), LatticeReference::kUnknown);
+  EXPECT_EQ(same.at(-3, 5), LatticeReference::kUnknown);  // off the map
+  // Coarser (0.15 m, shifted by 0.1 m): a lattice cell holding any wall is a wall, else free where any is free.
+  const LatticeReference coarse = LatticeReference::fromMap(map, 0.15, {0.1, 0.0});
+  EXPECT_EQ(coarse.at(2, 1), LatticeReference::kWall);  // x 0.4..0.55 holds wall cell 10 (0.5..0.55)
+  EXPECT_EQ(coarse.at(1, 1), LatticeReference::kFree);  // x 0.25..0.4
+  EXPECT_EQ(coarse.at(3, 1), LatticeReference::kWall);  // x 0.55..0.7 holds wall cell 11
+  EXPECT_EQ(coarse.at(4, 1), LatticeReference::kFree);  // x 0.7..0.85
+  EXPECT_EQ(coarse.at(4, 6), LatticeReference::kFree);  // y 0.9..1.05: row 18 free, row 19 unknown
+  // Finer (0.025 m): every fine cell of a wall cell is a wall.
+  const LatticeReference fine = LatticeReference::fromMap(map, 0.025, {0.0, 0.0});
+  for (int ix = 20; ix < 24; ++ix) EXPECT_EQ(fine.at(ix, 7), LatticeReference::kWall) << ix;
+  EXPECT_EQ(fine.at(19, 7), LatticeReference::kFree);
+  EXPECT_EQ(fine.at(24, 7), LatticeReference::kFree);
+}
+
+TEST(ProbabilityGridBuilder, KnownCellsStateTheMapWhereverAScanTouches) {
+  const auto map = wallMap();
+  const LatticeReference reference = LatticeReference::fromMap(map, 0.05, {0.0, 0.0});
+  ProbabilityGridBuilder b(0.05, {0.0, 0.0}, {1.0, 1.0}, 0.55, 0.49, {0.0, 0.0}, &reference);
+  RangeData d;
+  d.origin = {0.125, 0.525};
+  d.returns = {{0.501, 0.525}};              // the wall's face
+  d.misses = {{0.125, 0.975}, {0.26, 0.525}};  // into the unknown top row; a short miss
+  b.insert(d);
+  const SubmapGrid g = b.finish();
+  EXPECT_NEAR(probabilityAt(g, 0.525, 0.525), 0.9, 1e-6);  // one hit: Cartographer's maximum at once
+  EXPECT_NEAR(probabilityAt(g, 0.325, 0.525), 0.1, 1e-6);  // crossed once: its minimum
+  EXPECT_NEAR(probabilityAt(g, 0.125, 0.825), 0.1, 1e-6);
+  EXPECT_LT(probabilityAt(g, 0.125, 0.975), 0.0);          // touched, but the map does not know it
+  EXPECT_LT(probabilityAt(g, 0.575, 0.525), 0.0);          // behind the face: never seen
+  EXPECT_LT(probabilityAt(g, 0.325, 0.325), 0.0);          // beside the beams: never seen
+  // Another scan changes nothing that is known: the grid states the map, not how often it was seen.
+  b.insert(d);
+  const SubmapGrid again = b.finish();
+  EXPECT_EQ(again.cells, g.cells);
+}
+
+TEST(SubmapBuilder, TheKnownModelNeedsAReferenceOnItsLattice) {
+  SubmapBuildInput in;
+  in.poses = {{0.5, 0.5, 0.0}};
+  in.scans = {beam({0.5, 0.5}, {0.9, 0.5})};
+  in.node_points = {{Eigen::Vector3f(0.4f, 0.0f, 0.0f)}};
+  in.timestamps = {kUtsEpochOffsetTicks};
+  SubmapOptions o;  // kKnown by default
+  EXPECT_THROW(SubmapBuilder(o).build(in), std::invalid_argument);
+  const LatticeReference other = LatticeReference::fromMap(wallMap(), 0.1, {0.0, 0.0});
+  in.reference = &other;
+  EXPECT_THROW(SubmapBuilder(o).build(in), std::invalid_argument);  // 0.1 m lattice for 0.05 m submaps
+  o.grid_model = GridModel::kInsertion;
+  EXPECT_EQ(SubmapBuilder(o).build(in).submaps.size(), 1u);
 }

@@ -153,6 +153,60 @@ TEST(SubmapRenderer, RefusesMalformedGridsAndHugeOutputs) {
   EXPECT_EQ(renderSubmaps(PoseGraphMap()).count(kUnknown), 1u);  // nothing to render: one unknown cell
 }
 
+// --- Cartographer's painter ---------------------------------------------------------------------------
+
+TEST(CartographerPainter, MapsProbabilitiesToCartographersLogOddsIntegers) {
+  EXPECT_EQ(cartographerLogOddsInteger(0.1), 1);
+  EXPECT_EQ(cartographerLogOddsInteger(0.5), 128);
+  EXPECT_EQ(cartographerLogOddsInteger(0.9), 255);
+  EXPECT_EQ(cartographerLogOddsInteger(0.99), 255);  // clamped to Cartographer's limits
+  EXPECT_EQ(cartographerLogOddsInteger(0.6), 151);   // logit 0.405 of [-2.197, 2.197] -> 150.4 + 1
+}
+
+TEST(CartographerPainter, PaintsDeltaThroughPremultipliedAlphaSubmapOverSubmap) {
+  // Four cells in a row (y_idx 0..3): p 0.9, p 0.1, p 0.5, unknown; a second submap over the first two.
+  auto submap = [](int index, std::vector<uint16_t> cells) {
+    Submap s;
+    s.id = {0, index};
+    s.grid = uniformGrid(1, 0.1, 0.4, 0.1, kUnknownCell);  // 1 x 1 template, replaced below
+    s.grid.num_x_cells = 1;
+    s.grid.num_y_cells = static_cast<int>(cells.size());
+    s.grid.cells = cells;
+    s.grid.known_max_x = 0;
+    s.grid.known_max_y = s.grid.num_y_cells - 1;
+    return s;
+  };
+  PoseGraphMap map;
+  map.submaps = {submap(0, {kOccupiedValue, kFreeValue, correspondenceCostToValue(0.5f), kUnknownCell})};
+  SubmapRenderOptions options;
+  options.frame = RenderFrame{0.1, 0.0, 0.0, 0.0, 4, 1};
+  CartographerPainting one = paintLikeCartographer(map, options);
+  // Cell x = 3 - y_idx (y_idx grows towards -x from max x 0.4).
+  EXPECT_EQ(one.grey[3], 64);   // 128 x (1 - 127/255): one submap at p 0.9 paints p_occ 0.75
+  EXPECT_EQ(one.grey[2], 255);  // 128 + 127: white
+  EXPECT_EQ(one.grey[1], 127);  // p 0.5: alpha 1
+  EXPECT_EQ(one.grey[0], 128);  // unknown: the background, not observed
+  EXPECT_EQ(one.observed[0], 0);
+  EXPECT_EQ(one.observed[3], 1);
+  // Occupied over occupied darkens again; free over occupied greys out; occupied over free only halves white.
+  map.submaps.push_back(submap(1, {kOccupiedValue, kOccupiedValue, kFreeValue, kUnknownCell}));
+  const CartographerPainting two = paintLikeCartographer(map, options);
+  EXPECT_EQ(two.grey[3], 32);
+  EXPECT_EQ(two.grey[2], 128);  // 255 x 128/255: a contradicting wall leaves the cell unknown-grey
+  EXPECT_EQ(two.grey[1], 254);  // 127 + 127
+  map.submaps = {map.submaps[1], map.submaps[0]};
+  map.submaps[0].id.submap_index = 0;
+  map.submaps[1].id.submap_index = 1;
+  EXPECT_EQ(paintLikeCartographer(map, options).grey[2], 191);  // 64 + 127: free over occupied, grey
+  // renderSubmaps with the painter: graded as cartographer_occupancy_grid_node publishes it.
+  options.painting = SubmapPainting::kCartographer;
+  map.submaps = {submap(0, {kOccupiedValue, kFreeValue, correspondenceCostToValue(0.5f), kUnknownCell})};
+  const OccupancyMap graded = renderSubmaps(map, options);
+  EXPECT_EQ(graded.at(3, 0), 75);  // round((1 - 64/255) x 100)
+  EXPECT_EQ(graded.at(2, 0), 0);
+  EXPECT_EQ(graded.at(0, 0), kUnknown);
+}
+
 // --- the real Cartographer map against the building's OGM -----------------------------------------
 
 // Distance [m] from each OGM cell to the nearest occupied OGM cell.
@@ -301,6 +355,21 @@ TEST(SubmapRenderer, RendersTheCartographerMapLikeTheBuildingsOgm) {
             << " %, free cells free in the OGM: " << 100.0 * free_agree / free << " %\n";
   EXPECT_GE(static_cast<double>(occ_near) / occ, 0.9);
   EXPECT_GE(static_cast<double>(free_agree) / free, 0.9);
+
+  // The reference for the renderer check our files pass (test_round_trip): Cartographer's painter on its own
+  // SLAM map, unfinished submaps included as cartographer_pbstream_to_ros_map paints them, in the OGM's grid.
+  // Its free space renders free, as ours must; its walls are where SLAM put them, up to 0.3 m off the building
+  // in some rooms, so only part of the OGM's wall faces fall on its walls.
+  SubmapRenderOptions painter;
+  painter.include_unfinished = true;
+  painter.output_from_map = Rigid3::from2D(t.x, t.y, t.yaw);
+  const CartographerRenderCheck check = checkCartographerRendering(map, ogm, painter);
+  std::cout << "[renderer check] the real Cartographer map: " << 100.0 * check.wallFacesOccupied() << " % of "
+            << check.wall_faces << " visible wall faces painted occupied, " << 100.0 * check.freeCellsFree()
+            << " % of " << check.free_cells << " free cells painted free\n";
+  EXPECT_GE(check.freeCellsFree(), 0.97);  // 98.6 %
+  EXPECT_GE(check.wallFacesOccupied(), 0.85);  // 90.1 %
+  EXPECT_GT(check.wall_faces, 3000u);
 }
 
 }  // namespace

@@ -7,6 +7,8 @@
 #include <filesystem>
 #include <fstream>
 #include <iterator>
+#include <utility>
+#include <vector>
 
 #include "bim_map_server/map_io.h"
 #include "pbstream_test_util.h"
@@ -68,6 +70,18 @@ TEST_F(ToolsBadInput, Ogm2pgbmRejectsABadMapWithoutWritingAnything) {
     EXPECT_EQ(std::count(r.output.begin(), r.output.end(), '\n'), 1) << r.output;
   }
   EXPECT_EQ(listing(dir_), (std::vector<std::string>{"cut.pgm", "cut.yaml", "nokey.yaml"}));
+}
+
+TEST_F(ToolsBadInput, Ogm2pgbmRejectsAnUnknownGridModelOrNodeStampsNamingThem) {
+  const std::string map = std::string(SHARED_DATA_DIR) + "/ogm/OGM_empty.yaml";
+  for (const auto& [option, expected] : std::vector<std::pair<std::string, std::string>>{
+           {"--grid-model slam", "--grid-model must be known or insertion, got 'slam'"},
+           {"--node-stamps unix", "--node-stamps must be epoch or path"}}) {
+    const ToolRun r = runTool(std::string(OGM2PGBM_EXE) + " " + map + " -o " + dir_ + "/out.pbstream " + option);
+    EXPECT_EQ(r.code, 2) << r.output;
+    EXPECT_NE(r.output.find(expected), std::string::npos) << r.output;
+  }
+  EXPECT_TRUE(listing(dir_).empty());
 }
 
 TEST_F(ToolsBadInput, Ogm2pgbmKeepsAnEarlierMapWhenItsOutputCannotBeWritten) {

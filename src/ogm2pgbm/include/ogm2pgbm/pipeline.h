@@ -16,13 +16,31 @@
 
 namespace ogm2pgbm {
 
+// The stamps of the pose-graph map's nodes (Cartographer's node times; submaps have none of their own).
+enum class NodeTimestamps {
+  // Node k at the Unix epoch + k x 100 ns (Cartographer's tick): every live ROS time, wall clock or simulated,
+  // is later than the whole frozen trajectory, so Cartographer takes a live node's own time when it asks whether
+  // a localization trajectory's link to the map is recent (global_constraint_search_after_n_seconds), and a
+  // start_trajectory initial pose (stamped ros::Time(0), the epoch) refers to node 0 exactly.
+  kUnixEpoch,
+  // The virtual robot's times along its path from `start_time` (the --bag's stamps). A live run whose clock is
+  // earlier than these (a simulation starting at 0 s) looks stale against the map in Cartographer.
+  kAlongPath,
+};
+
 struct Ogm2PgbmOptions {
   FreeSpaceOptions free_space;
   double planning_resolution = 0.1;  // m; grid of the skeleton and the coverage planner (>= the map's)
   // Cells of the planning grid added around the skeleton before coverage (the paper dilates it). 0 follows
   // the skeleton itself: the smoothest path, and it already reaches every room (the skeleton is 8-connected).
   int skeleton_dilation = 0;
-  WaypointOptions waypoints;         // spacing of the virtual robot's scans along the path
+  // Spacing of the virtual robot's scans along the path: 0.2 m, Cartographer's motion filter distance
+  // (motion_filter.max_distance_meters), so nodes lie as a Cartographer run of this drive would insert them.
+  WaypointOptions waypoints = [] {
+    WaypointOptions w;
+    w.spacing = 0.2;
+    return w;
+  }();
   // With a full-circle sensor a scan from where one was already taken adds nothing (backtracking out of a
   // dead end, turning on the spot): such poses stay on the trajectory but get no node.
   bool skip_redundant_scans = true;
@@ -39,7 +57,8 @@ struct Ogm2PgbmOptions {
   double node_voxel_size = 0.05;     // m; voxel filter of the node point clouds stored in the pbstream
   double speed = 0.5;                // m/s and rad/s of the virtual robot (timestamps, bag)
   double angular_speed = 1.0;
-  double start_time = 1.7e9;         // Unix s of the first scan
+  double start_time = 1.7e9;         // Unix s of the first scan (bag stamps; node stamps with kAlongPath)
+  NodeTimestamps node_timestamps = NodeTimestamps::kUnixEpoch;
   int threads = 0;                   // ray casting and submap threads; 0 = all cores
 };
 

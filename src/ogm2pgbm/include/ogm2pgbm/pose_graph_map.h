@@ -101,6 +101,35 @@ struct Constraint {
   double rotation_weight = 1.0;
 };
 
+// How a trajectory's submaps and nodes were made, as Cartographer records it for each trajectory
+// (TrajectoryBuilderOptionsWithSensorIds: the 2D local trajectory builder's options and the sensor ids). A frozen
+// load only stores it; it tells a reader (and `pbstream_info`) what resolution, submap size, motion filter and
+// insertion model stand behind the grids. The defaults are Cartographer's stock 2D configuration
+// (trajectory_builder_2d.lua) without IMU; the writer fills every option of that configuration, these values
+// where they are given.
+struct TrajectoryBuilderRecord {
+  struct SensorId {
+    enum class Type { kRange = 0, kImu = 1, kOdometry = 2, kFixedFramePose = 3, kLandmark = 4, kLocalSlamResult = 5 };
+    Type type = Type::kRange;
+    std::string id;
+  };
+  std::vector<SensorId> sensors = {{SensorId::Type::kRange, "scan"}};
+  bool has_2d_options = true;  // false: an empty options message (what ogm2pgbm wrote before), or a 3D trajectory
+  float min_range = 0.0f, max_range = 30.0f;  // m
+  float missing_data_ray_length = 5.0f;       // m
+  int num_accumulated_range_data = 1;
+  float voxel_filter_size = 0.025f;           // m
+  double motion_filter_max_time_seconds = 5.0;
+  double motion_filter_max_distance_meters = 0.2;
+  double motion_filter_max_angle_radians = 0.017453292519943295;  // 1 deg
+  int num_range_data = 90;                    // submaps.num_range_data
+  float resolution = 0.05f;                   // submaps.grid_options_2d.resolution
+  double hit_probability = 0.55, miss_probability = 0.49;  // the probability-grid inserter's
+  bool insert_free_space = true;
+  bool use_imu_data = false;
+  bool collate_fixed_frame = true;            // TrajectoryBuilderOptions.collate_fixed_frame (stock: true)
+};
+
 // Everything a frozen map holds. Vectors are ordered by (trajectory_id, index).
 struct PoseGraphMap {
   uint32_t format_version = 2;
@@ -108,6 +137,8 @@ struct PoseGraphMap {
   std::vector<TrajectoryNode> nodes;
   std::vector<Constraint> constraints;
   int num_trajectories = 1;
+  // Per trajectory id 0..num_trajectories-1 (missing entries: RANGE "scan" with an empty options message).
+  std::vector<TrajectoryBuilderRecord> builder_options;
   // Records a frozen load skips, counted by the reader (odometry, imu, fixed-frame, landmark, trajectory data).
   size_t num_skipped_records = 0;
 };

@@ -36,12 +36,21 @@ options:
   --fov DEG                  field of view [deg] (default 360)
   --range-max M              maximum range [m] (default 15)
   --range-min M              minimum range [m] (default 0.06)
-  --spacing M                distance between scans along the path [m] (default 0.25)
+  --spacing M                distance between scans along the path [m] (default 0.2, Cartographer's
+                             motion filter distance)
   --scans-per-submap N       num_range_data: a new submap every N scans, each holding up to 2N (default 90)
+  --grid-model MODEL         known (default): every cell a submap's scans touch is set from the map, walls
+                             at p 0.9 and free space at p 0.1 (Cartographer's limits), unknown beyond;
+                             insertion: Cartographer's hit/miss odds updates (hit 0.55, miss 0.49), a
+                             SLAM-like map whose walls and little-seen free space stay grey
+  --node-stamps STAMPS       epoch (default): node k at the Unix epoch + k x 100 ns, earlier than any live
+                             ROS time, so a Cartographer localization trajectory never looks stale against
+                             the map; path: the virtual robot's times from --start-time (given --start-time
+                             alone, path)
   --planning-resolution M    grid of the skeleton / coverage planner [m] (default 0.1)
   --max-gap M                for maps that are white outside: openings up to M are closed (default 1.5)
   --speed M_S                virtual robot speed for timestamps [m/s] (default 0.5)
-  --start-time S             Unix time of the first scan (default 1700000000)
+  --start-time S             Unix time of the first scan in the --bag (default 1700000000)
   --bag FILE                 also write the simulated run as a ROS 1 bag (/scan /odom /tf /tf_static
                              /ground_truth, sim-time stamps) to run real Cartographer offline
   --preview FILE             PNG preview (default: OUTPUT with .posegraph.png); --no-preview to skip
@@ -100,6 +109,7 @@ int main(int argc, char** argv) {
   bool want_preview = true, quiet = false;
   Ogm2PgbmOptions o;
   o.start_time = 1.7e9;
+  std::string node_stamps;  // "" = epoch, or path when --start-time is given
   int beams = 720;
   double fov_deg = 360.0, range_max = 15.0, range_min = 0.06;
   for (int i = 1; i < argc; ++i) {
@@ -124,7 +134,18 @@ int main(int argc, char** argv) {
     else if (a == "--planning-resolution") o.planning_resolution = number(a, value());
     else if (a == "--max-gap") o.free_space.max_gap = number(a, value());
     else if (a == "--speed") o.speed = number(a, value());
-    else if (a == "--start-time") o.start_time = number(a, value());
+    else if (a == "--start-time") {
+      o.start_time = number(a, value());
+      if (node_stamps.empty()) node_stamps = "path (--start-time)";
+    } else if (a == "--node-stamps") {
+      node_stamps = value();
+      if (node_stamps != "epoch" && node_stamps != "path") usageError("--node-stamps must be epoch or path");
+    } else if (a == "--grid-model") {
+      const std::string m = value();
+      if (m == "known") o.submaps.grid_model = GridModel::kKnown;
+      else if (m == "insertion") o.submaps.grid_model = GridModel::kInsertion;
+      else usageError("--grid-model must be known or insertion, got '" + m + "'");
+    }
     else if (a == "--bag") bag = value();
     else if (a == "--preview") preview = value();
     else if (a == "--no-preview") want_preview = false;
@@ -144,6 +165,7 @@ int main(int argc, char** argv) {
   if (o.planning_resolution <= 0.0) usageError("--planning-resolution must be > 0");
   if (o.speed <= 0.0) usageError("--speed must be > 0");
   o.sensor = LaserSpec::fromFieldOfView(beams, fov_deg * M_PI / 180.0, range_min, range_max);
+  o.node_timestamps = node_stamps.rfind("path", 0) == 0 ? NodeTimestamps::kAlongPath : NodeTimestamps::kUnixEpoch;
   // Not STEM.png: ifc2ogm's map preview of the same stem sits there.
   if (want_preview && preview.empty()) preview = fs::path(output).replace_extension(".posegraph.png").string();
 
@@ -215,6 +237,12 @@ int main(int argc, char** argv) {
               "yaw=%.4f rad: cartographer_ros start_trajectory initial poses relative to trajectory 0 are relative "
               "to this node, not to the map origin.\n",
               first.global_pose.translation.x(), first.global_pose.translation.y(), first.global_pose.yaw());
+  std::printf("ogm2pgbm: grids: %s; node stamps: %s\n",
+              o.submaps.grid_model == GridModel::kKnown ? "known cells set from the map (walls p 0.9, free p 0.1)"
+                                                        : "simulated insertion (hit 0.55, miss 0.49)",
+              o.node_timestamps == NodeTimestamps::kUnixEpoch
+                  ? "the Unix epoch + 100 ns per node (earlier than any live ROS time)"
+                  : "along the virtual robot's path");
   if (want_preview) std::printf("ogm2pgbm: preview %s\n", preview.c_str());
   if (!bag.empty()) std::printf("ogm2pgbm: bag %s\n", bag.c_str());
   return 0;

@@ -1,6 +1,11 @@
 // pbstream_to_ogm: renders a Cartographer .pbstream's submaps into a map_server map (STEM.pgm + STEM.yaml).
 //
 //   rosrun ogm2pgbm pbstream_to_ogm IN.pbstream --out STEM [--resolution R] [--include-unfinished]
+//                                   [--painting ours|cartographer] [--compare MAP.yaml]
+//
+// --painting cartographer renders as cartographer_pbstream_to_ros_map does (unfinished submaps included), then
+// classifies with map_server's thresholds (0.65 / 0.196); --compare prints how Cartographer's painting of the
+// pbstream agrees with a map_server map in the same frame (wall faces painted occupied, free cells painted free).
 //
 // Exit codes: 0 written, 2 bad arguments or unusable input (one error line; nothing written).
 #include <chrono>
@@ -18,7 +23,8 @@ namespace {
 
 int usage(const std::string& problem) {
   std::cerr << "pbstream_to_ogm: " << problem << "\n"
-            << "usage: pbstream_to_ogm IN.pbstream --out STEM [--resolution R] [--include-unfinished]\n";
+            << "usage: pbstream_to_ogm IN.pbstream --out STEM [--resolution R] [--include-unfinished]\n"
+            << "                       [--painting ours|cartographer] [--compare MAP.yaml]\n";
   return 2;
 }
 
@@ -29,7 +35,7 @@ double secondsSince(std::chrono::steady_clock::time_point t0) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  std::string in, stem;
+  std::string in, stem, compare;
   ogm2pgbm::SubmapRenderOptions render;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
@@ -41,6 +47,16 @@ int main(int argc, char** argv) {
       if (*end != '\0' || !(render.resolution > 0.0)) return usage("--resolution needs a number > 0 (m per cell)");
     } else if (a == "--include-unfinished") {
       render.include_unfinished = true;
+    } else if (a == "--painting" && i + 1 < argc) {
+      const std::string p = argv[++i];
+      if (p == "cartographer") {
+        render.painting = ogm2pgbm::SubmapPainting::kCartographer;
+        render.include_unfinished = true;  // cartographer_pbstream_to_ros_map paints them all
+      } else if (p != "ours") {
+        return usage("--painting must be ours or cartographer, got '" + p + "'");
+      }
+    } else if (a == "--compare" && i + 1 < argc) {
+      compare = argv[++i];
     } else if (a == "-h" || a == "--help") {
       usage("renders the submaps of a Cartographer .pbstream into a map_server map");
       return 0;
@@ -80,15 +96,38 @@ int main(int argc, char** argv) {
     return 2;
   }
 
+  bim_map_server::OccupancyMap reference;
+  if (!compare.empty()) {
+    try {
+      reference = bim_map_server::loadMap(compare);
+    } catch (const bim_map_server::MapLoadError& e) {
+      std::cerr << "error: " << e.what() << "\n";
+      return 2;
+    }
+  }
   try {
+    if (!compare.empty()) {
+      ogm2pgbm::SubmapRenderOptions check_options;
+      check_options.include_unfinished = true;
+      const ogm2pgbm::CartographerRenderCheck c = ogm2pgbm::checkCartographerRendering(map, reference, check_options);
+      std::printf("cartographer rendering vs %s: %.1f %% of %zu visible wall faces occupied (p >= 0.65), %.1f %% of "
+                  "%zu free cells inside the building free (p <= 0.196)\n",
+                  compare.c_str(), 100.0 * c.wallFacesOccupied(), c.wall_faces, 100.0 * c.freeCellsFree(), c.free_cells);
+    }
     const auto t1 = std::chrono::steady_clock::now();
     const bim_map_server::OccupancyMap ogm = ogm2pgbm::renderSubmaps(map, render);
     const double render_s = secondsSince(t1);
     bim_map_server::saveMap(ogm, stem);
+    // As saveMap classifies (the painter's output is graded).
+    size_t occupied = 0, free = 0;
+    for (int8_t v : ogm.data) {
+      occupied += v >= 65;
+      free += v >= 0 && v <= 19;
+    }
     std::cout << "wrote " << stem << ".pgm/.yaml: " << ogm.width << " x " << ogm.height << " cells at "
               << ogm.resolution << " m, origin [" << ogm.origin_x << ", " << ogm.origin_y << ", " << ogm.origin_yaw
-              << "], " << ogm.count(bim_map_server::kOccupied) << " occupied, " << ogm.count(bim_map_server::kFree)
-              << " free, " << ogm.count(bim_map_server::kUnknown) << " unknown; rendered in " << render_s << " s\n";
+              << "], " << occupied << " occupied, " << free << " free, " << ogm.data.size() - occupied - free
+              << " unknown; rendered in " << render_s << " s\n";
   } catch (const std::invalid_argument& e) {
     std::cerr << "error: pbstream '" << in << "': cannot render: " << e.what() << "\n";
     return 2;
