@@ -67,7 +67,17 @@ TEST(BagPlayback, ScansMatchRayCastingFromTheGroundTruth) {
       const ogm2pgbm::RayResult r = caster.cast(p.position.x, p.position.y, a, scan.range_max);
       const bool returned = r.hit() && r.range >= scan.range_min;
       ++beams;
-      if (returned != std::isfinite(scan.ranges[i]) || (returned && std::abs(r.range - scan.ranges[i]) > 1e-4)) ++mismatches;
+      // The message's angles are float32: beam i's angle is off by up to about 1e-6 rad, which moves a return on
+      // a wall met at a grazing angle by more than 0.1 mm. Tolerated: that slope times 1e-6 rad.
+      double tolerance = 1e-4;
+      if (returned) {
+        const double da = 1e-6;
+        const ogm2pgbm::RayResult lo = caster.cast(p.position.x, p.position.y, a - da, scan.range_max);
+        const ogm2pgbm::RayResult hi = caster.cast(p.position.x, p.position.y, a + da, scan.range_max);
+        if (lo.hit() && hi.hit()) tolerance += std::abs(hi.range - lo.range) / 2.0;
+      }
+      if (returned != std::isfinite(scan.ranges[i]) || (returned && std::abs(r.range - scan.ranges[i]) > tolerance))
+        ++mismatches;
     }
   }
   EXPECT_EQ(compared, g_scans.size());  // every scan has its ground truth with the same stamp
