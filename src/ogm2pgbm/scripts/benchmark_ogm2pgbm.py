@@ -1,8 +1,11 @@
 #!/usr/bin/env python3
-"""Benchmark of ogm2pgbm: conversion time and peak memory on the original project's maps and on synthetic
-office floors of growing size, with time per million free cells (linear growth = flat column).
+"""Benchmark of ogm2pgbm: conversion time (wall and CPU, all threads) and peak memory on the original project's maps, a bundled IFC storey and
+synthetic office floors of growing size, with time per million free cells (linear growth = flat column), and how
+Cartographer's painter (cartographer_pbstream_to_ros_map's formula, `pbstream_to_ogm --compare`) shows each real
+map: visible wall faces painted occupied, free cells inside the building painted free.
 
 usage: benchmark_ogm2pgbm.py [--data ../shared/data] [--work DIR] [--sizes 25:0.01,50:0.01,100:0.01]
+                             [--tool OGM2PGBM] [--checker PBSTREAM_TO_OGM] [--repeat N] [-- EXTRA OGM2PGBM ARGS]
 """
 import argparse
 import os
@@ -53,15 +56,32 @@ def write_map(img, resolution, stem):
                 "occupied_thresh: 0.65\nfree_thresh: 0.196\n" % (os.path.basename(stem), resolution))
 
 
-def run(tool, yaml, out):
-    before = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss
+def run(tool, yaml, out, extra):
+    usage = resource.getrusage(resource.RUSAGE_CHILDREN)
+    before, cpu0 = usage.ru_maxrss, usage.ru_utime + usage.ru_stime
     t = time.monotonic()
-    p = subprocess.run([tool, yaml, "-o", out, "--quiet", "--no-preview"], capture_output=True, text=True)
+    p = subprocess.run([tool, yaml, "-o", out, "--quiet", "--no-preview"] + extra, capture_output=True, text=True)
     seconds = time.monotonic() - t
     if p.returncode != 0:
         sys.exit("ogm2pgbm failed on %s:\n%s" % (yaml, p.stderr))
-    peak = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss  # max over children so far [KiB]
-    return seconds, peak if peak > before else None, p.stdout
+    usage = resource.getrusage(resource.RUSAGE_CHILDREN)
+    peak = usage.ru_maxrss  # max over children so far [KiB]
+    cpu = usage.ru_utime + usage.ru_stime - cpu0  # all threads: what a loaded machine does not inflate
+    return seconds, peak if peak > before else None, p.stdout, cpu
+
+
+def render_check(checker, pbstream, yaml, work):
+    """(walls occupied %, free free %) of Cartographer's painter against the map, or None when unavailable."""
+    if not checker:
+        return None
+    p = subprocess.run([checker, pbstream, "--out", os.path.join(work, "check"), "--compare", yaml],
+                       capture_output=True, text=True)
+    line = [l for l in p.stdout.splitlines() if l.startswith("cartographer rendering vs")]
+    if p.returncode != 0 or not line:
+        sys.exit("pbstream_to_ogm --compare failed on %s:\n%s%s" % (pbstream, p.stdout, p.stderr))
+    walls = float(line[0].split(": ")[1].split(" %")[0])
+    free = float(line[0].split("occupied (p >= 0.65), ")[1].split(" %")[0])
+    return walls, free
 
 
 def main():
@@ -72,11 +92,20 @@ def main():
     ap.add_argument("--sizes", default="25:0.01,50:0.01,100:0.01",
                     help="synthetic floors as SIZE_M:RESOLUTION, comma separated")
     ap.add_argument("--tool", default="ogm2pgbm", help="path of the ogm2pgbm executable (default: on PATH via rosrun)")
+    ap.add_argument("--checker", default=None,
+                    help="path of pbstream_to_ogm for the renderer check (default: beside the tool; '' = none)")
+    ap.add_argument("--repeat", type=int, default=1,
+                    help="conversions per map; the fastest is reported (a shared machine's load only slows runs down)")
+    ap.add_argument("extra", nargs="*", help="further ogm2pgbm arguments (after --), e.g. --grid-model insertion")
     a = ap.parse_args()
     tool = a.tool
     if os.path.sep not in tool:
         tool = subprocess.run(["catkin_find", "--libexec", "ogm2pgbm", "ogm2pgbm"], capture_output=True,
                               text=True).stdout.split()[0]
+    checker = a.checker
+    if checker is None:
+        checker = os.path.join(os.path.dirname(tool), "pbstream_to_ogm")
+        checker = checker if os.path.exists(checker) else ""
     work = a.work or tempfile.mkdtemp(prefix="ogm2pgbm_bench_")
     os.makedirs(work, exist_ok=True)
     maps = []
@@ -84,6 +113,9 @@ def main():
         yaml = os.path.join(a.data, "ogm", name + ".yaml")
         if os.path.exists(yaml):
             maps.append((name, yaml))
+    storey = os.path.join(here, "..", "..", "..", "maps", "AC20-FZK-Haus", "AC20-FZK-Haus_Erdgeschoss.yaml")
+    if os.path.exists(storey):
+        maps.append(("AC20-FZK-Haus_Erdgeschoss", storey))
     for spec in a.sizes.split(","):
         size, res = spec.split(":")
         name = "office_%sm_%scm" % (size, int(round(float(res) * 100)))
@@ -92,13 +124,15 @@ def main():
             write_map(office_floor(float(size), float(res)), float(res), stem)
         maps.append((name, stem + ".yaml"))
 
-    print("| map | cells | free cells | time [s] | peak memory [MiB] | s per million free cells | nodes | submaps | pbstream [MB] |")
-    print("|---|---|---|---|---|---|---|---|---|")
+    print("| map | cells | free cells | time [s] | CPU [s] | peak memory [MiB] | s per million free cells | nodes | "
+          "submaps | pbstream [MB] | Cartographer painter: wall faces occupied / free cells free [%] |")
+    print("|---|---|---|---|---|---|---|---|---|---|---|")
     for name, yaml in maps:
         import cv2  # noqa: deferred so --help works without OpenCV
         img = cv2.imread(yaml[:-5] + ".pgm", cv2.IMREAD_UNCHANGED) if name.startswith("office") else None
         out = os.path.join(work, name + ".pbstream")
-        seconds, peak, stdout = run(tool, yaml, out)
+        seconds, peak, stdout, cpu = min((run(tool, yaml, out, a.extra) for _ in range(max(1, a.repeat))),
+                                         key=lambda r: r[0])
         line = [l for l in stdout.splitlines() if l.startswith("ogm2pgbm: wrote")][0]
         nodes = line.split(" submaps, ")[1].split(" nodes")[0]
         submaps = line.split("): ")[1].split(" submaps")[0]
@@ -106,9 +140,10 @@ def main():
         if img is None:
             img = cv2.imread(os.path.join(os.path.dirname(yaml), name + ".pgm"), cv2.IMREAD_UNCHANGED)
         free = int((img >= 250).sum())
-        print("| %s | %d x %d | %d | %.2f | %s | %.3f | %s | %s | %.1f |" % (
-            name, img.shape[1], img.shape[0], free, seconds, peak_self, seconds / (free / 1e6), nodes, submaps,
-            os.path.getsize(out) / 1e6))
+        check = render_check(checker, out, yaml, work) if not name.startswith("office") else None
+        print("| %s | %d x %d | %d | %.2f | %.2f | %s | %.3f | %s | %s | %.2f | %s |" % (
+            name, img.shape[1], img.shape[0], free, seconds, cpu, peak_self, seconds / (free / 1e6), nodes, submaps,
+            os.path.getsize(out) / 1e6, "%.1f / %.1f" % check if check else "-"))
         sys.stdout.flush()
 
 
