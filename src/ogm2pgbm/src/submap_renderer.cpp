@@ -124,24 +124,30 @@ Prepared prepare(const PoseGraphMap& map, const SubmapRenderOptions& options) {
 
 // Calls visit(x, y, p) for every output cell a submap knows, with p its probability there: the most occupied of
 // k x k samples per output cell (k = 1: the cell centre's submap cell).
-template <typename Visit>
-void forEachKnownCell(const Source& src, const RenderFrame& frame, int k, Visit&& visit) {
-  const SubmapGrid& g = src.submap->grid;
-  const Pose2 output_from_cells{frame.origin_x, frame.origin_y, frame.origin_yaw};  // cell grid frame -> output
-  const Pose2 cells_from_output = output_from_cells.inverse();
-  const double res = frame.resolution;
-  // Output cells covered by this submap's known box (bounding box in output cell coordinates).
+// The output cells a submap's known box covers (bounding box in output cell coordinates);
+// false when none.
+bool coveredCells(const Source& src, const RenderFrame& frame, int* x0, int* x1, int* y0, int* y1) {
+  const Pose2 cells_from_output = Pose2{frame.origin_x, frame.origin_y, frame.origin_yaw}.inverse();
   double lo_x = std::numeric_limits<double>::infinity(), lo_y = lo_x, hi_x = -lo_x, hi_y = -lo_x;
-  for (const Eigen::Vector2d& c : knownCorners(g)) {
-    const Eigen::Vector2d q = cells_from_output.apply(src.output_from_grid.apply(c)) / res;
+  for (const Eigen::Vector2d& c : knownCorners(src.submap->grid)) {
+    const Eigen::Vector2d q = cells_from_output.apply(src.output_from_grid.apply(c)) / frame.resolution;
     lo_x = std::min(lo_x, q.x()), lo_y = std::min(lo_y, q.y());
     hi_x = std::max(hi_x, q.x()), hi_y = std::max(hi_y, q.y());
   }
   // Clamped before the int conversion: a far-away submap must not overflow it.
   auto cell = [](double v, int size) { return static_cast<int>(std::floor(std::clamp(v, -1.0, double(size)))); };
-  const int x0 = std::max(0, cell(lo_x, frame.width)), x1 = std::min(frame.width - 1, cell(hi_x, frame.width));
-  const int y0 = std::max(0, cell(lo_y, frame.height)), y1 = std::min(frame.height - 1, cell(hi_y, frame.height));
-  if (x0 > x1 || y0 > y1) return;
+  *x0 = std::max(0, cell(lo_x, frame.width)), *x1 = std::min(frame.width - 1, cell(hi_x, frame.width));
+  *y0 = std::max(0, cell(lo_y, frame.height)), *y1 = std::min(frame.height - 1, cell(hi_y, frame.height));
+  return *x0 <= *x1 && *y0 <= *y1;
+}
+
+template <typename Visit>
+void forEachKnownCell(const Source& src, const RenderFrame& frame, int k, Visit&& visit) {
+  const SubmapGrid& g = src.submap->grid;
+  const Pose2 output_from_cells{frame.origin_x, frame.origin_y, frame.origin_yaw};  // cell grid frame -> output
+  const double res = frame.resolution;
+  int x0, x1, y0, y1;
+  if (!coveredCells(src, frame, &x0, &x1, &y0, &y1)) return;
   for (int y = y0; y <= y1; ++y) {
     for (int x = x0; x <= x1; ++x) {
       double best = -1.0;
@@ -181,17 +187,57 @@ CartographerPainting paintLikeCartographer(const PoseGraphMap& map, const Submap
   const size_t n = static_cast<size_t>(out.frame.width) * out.frame.height;
   out.grey.assign(n, 128);  // the painter's background: red 0.5
   out.observed.assign(n, 0);
+  // A submap cell as the painter's texel, premultiplied (value, alpha): free (delta > 0) is (delta, 0), added;
+  // occupied is (0, -delta), which scales what is below by 1 - alpha / 255; p 0.5 exactly is (0, 1); unknown
+  // (0, 0), transparent.
+  auto texel = [](double p, int* value, int* alpha) {
+    const int delta = 128 - cartographerLogOddsInteger(p);
+    *value = delta > 0 ? delta : 0;
+    *alpha = delta > 0 ? 0 : (delta < 0 ? -delta : 1);
+  };
+  auto over = [&](size_t i, int value, int alpha) {  // cairo's OVER, saturating at 255
+    out.grey[i] = static_cast<uint8_t>(std::min(255, value + multiplyUnit8(out.grey[i], 255 - alpha)));
+    out.observed[i] = 1;
+  };
   for (const Source& src : prepared.sources) {  // in id order, each over the ones before
-    forEachKnownCell(src, out.frame, 1, [&](int x, int y, double p) {
-      const size_t i = static_cast<size_t>(y) * out.frame.width + x;
-      const int delta = 128 - cartographerLogOddsInteger(p);
-      // Premultiplied (value, alpha): free (delta > 0) is (delta, 0), added; occupied is (0, -delta), which
-      // scales what is below by 1 - alpha / 255; p 0.5 exactly is (0, 1). Cairo's OVER saturates at 255.
-      const int value = delta > 0 ? delta : 0;
-      const int alpha = delta > 0 ? 0 : (delta < 0 ? -delta : 1);
-      out.grey[i] = static_cast<uint8_t>(std::min(255, value + multiplyUnit8(out.grey[i], 255 - alpha)));
-      out.observed[i] = 1;
-    });
+    if (!options.interpolate) {
+      forEachKnownCell(src, out.frame, 1, [&](int x, int y, double p) {
+        int value, alpha;
+        texel(p, &value, &alpha);
+        over(static_cast<size_t>(y) * out.frame.width + x, value, alpha);
+      });
+      continue;
+    }
+    // Bilinear in premultiplied (value, alpha) between the four texels around each output cell centre.
+    const SubmapGrid& g = src.submap->grid;
+    const Pose2 output_from_cells{out.frame.origin_x, out.frame.origin_y, out.frame.origin_yaw};
+    int cx0, cx1, cy0, cy1;
+    if (!coveredCells(src, out.frame, &cx0, &cx1, &cy0, &cy1)) continue;
+    for (int y = std::max(0, cy0 - 1); y <= std::min(out.frame.height - 1, cy1 + 1); ++y)
+      for (int x = std::max(0, cx0 - 1); x <= std::min(out.frame.width - 1, cx1 + 1); ++x) {
+        const Eigen::Vector2d local = src.grid_from_output.apply(
+            output_from_cells.apply({(x + 0.5) * out.frame.resolution, (y + 0.5) * out.frame.resolution}));
+        const double fx = (g.max_y - local.y()) / g.resolution - 0.5, fy = (g.max_x - local.x()) / g.resolution - 0.5;
+        if (!(fx > -1.0 && fy > -1.0 && fx < g.num_x_cells && fy < g.num_y_cells)) continue;
+        const int x0 = static_cast<int>(std::floor(fx)), y0 = static_cast<int>(std::floor(fy));
+        const double tx = fx - x0, ty = fy - y0;
+        double value = 0.0, alpha = 0.0;
+        for (int dy = 0; dy < 2; ++dy)
+          for (int dx = 0; dx < 2; ++dx) {
+            const int xi = x0 + dx, yi = y0 + dy;
+            if (xi < 0 || yi < 0 || xi >= g.num_x_cells || yi >= g.num_y_cells) continue;
+            const double p = g.probability(xi, yi);
+            if (p < 0.0) continue;
+            int v, a;
+            texel(p, &v, &a);
+            const double w = (dx ? tx : 1.0 - tx) * (dy ? ty : 1.0 - ty);
+            value += w * v;
+            alpha += w * a;
+          }
+        if (value > 0.0 || alpha > 0.0)
+          over(static_cast<size_t>(y) * out.frame.width + x, static_cast<int>(std::lround(value)),
+               static_cast<int>(std::lround(alpha)));
+      }
   }
   return out;
 }
@@ -199,14 +245,28 @@ CartographerPainting paintLikeCartographer(const PoseGraphMap& map, const Submap
 CartographerRenderCheck checkCartographerRendering(const PoseGraphMap& map, const bim_map_server::OccupancyMap& ogm,
                                                    SubmapRenderOptions options, double occupied_threshold,
                                                    double free_threshold) {
-  options.frame = RenderFrame::of(ogm);
+  // The painting covers the OGM at its own cells, or at options.resolution (each OGM cell then reads the painted
+  // cell under its centre).
+  RenderFrame frame = RenderFrame::of(ogm);
+  const bool resampled = options.resolution > 0.0 && std::abs(options.resolution - ogm.resolution) > 1e-9;
+  if (resampled) {
+    frame.resolution = options.resolution;
+    frame.width = static_cast<int>(std::ceil(ogm.width * ogm.resolution / options.resolution));
+    frame.height = static_cast<int>(std::ceil(ogm.height * ogm.resolution / options.resolution));
+  }
+  options.frame = frame;
   const CartographerPainting paint = paintLikeCartographer(map, options);
   const FreeSpace space = FreeSpaceMask().compute(ogm);
   CartographerRenderCheck check;
   auto inside = [&](int x, int y) { return ogm.inside(x, y) && space.inside(y, x) != 0; };
   for (int y = 0; y < ogm.height; ++y)
     for (int x = 0; x < ogm.width; ++x) {
-      const size_t i = ogm.index(x, y);
+      size_t i = ogm.index(x, y);
+      if (resampled) {
+        const int px = std::min(frame.width - 1, static_cast<int>((x + 0.5) * ogm.resolution / frame.resolution));
+        const int py = std::min(frame.height - 1, static_cast<int>((y + 0.5) * ogm.resolution / frame.resolution));
+        i = static_cast<size_t>(py) * frame.width + px;
+      }
       const bool painted = paint.observed[i] != 0;
       if (inside(x, y)) {
         ++check.free_cells;

@@ -24,6 +24,7 @@ struct RoundTrip {
   double free_turned_occupied = 0.0;        // fraction of free cells rendered occupied
   size_t visible_occupied = 0, free = 0;
   CartographerRenderCheck cartographer;     // how cartographer_pbstream_to_ros_map's painter shows the file
+  CartographerRenderCheck cartographer_at_5cm;  // ... with -resolution 0.05 (its default)
 };
 
 RoundTrip roundTrip(const std::string& yaml, const Ogm2PgbmOptions& options = {}) {
@@ -101,6 +102,13 @@ RoundTrip roundTrip(const std::string& yaml, const Ogm2PgbmOptions& options = {}
               "free cells inside free (p <= 0.196)\n",
               yaml.c_str(), 100.0 * r.cartographer.wallFacesOccupied(), r.cartographer.wall_faces,
               100.0 * r.cartographer.freeCellsFree(), r.cartographer.free_cells);
+  // As `cartographer_pbstream_to_ros_map -resolution 0.05` paints it: resampled through cairo's filter where the
+  // submaps are not at 0.05 m.
+  painter.resolution = 0.05;
+  painter.interpolate = true;
+  r.cartographer_at_5cm = checkCartographerRendering(back, ogm, painter);
+  std::printf("%s: ... painted at 0.05 m: %.2f %% wall faces occupied, %.2f %% free cells free\n", yaml.c_str(),
+              100.0 * r.cartographer_at_5cm.wallFacesOccupied(), 100.0 * r.cartographer_at_5cm.freeCellsFree());
   std::printf("%s: %zu nodes, %zu submaps; %.2f %% of %zu visible wall cells recovered within one cell, "
               "%.3f %% of %zu free cells rendered occupied\n",
               yaml.c_str(), back.nodes.size(), back.submaps.size(), 100.0 * r.visible_occupied_recovered,
@@ -114,6 +122,8 @@ RoundTrip roundTrip(const std::string& yaml, const Ogm2PgbmOptions& options = {}
 void expectCartographerRendersTheBuilding(const RoundTrip& r) {
   EXPECT_GE(r.cartographer.wallFacesOccupied(), 0.95);
   EXPECT_GE(r.cartographer.freeCellsFree(), 0.97);
+  // Its default resolution: free space stays free however it is resampled.
+  EXPECT_GE(r.cartographer_at_5cm.freeCellsFree(), 0.97);
 }
 
 TEST(RoundTrip, ReproducesTheBimDerivedOgm) {
@@ -130,6 +140,7 @@ TEST(RoundTrip, ReproducesTheScannedOgmThatIsWhiteOutside) {
   EXPECT_GE(r.visible_occupied_recovered, 0.95);
   EXPECT_LT(r.free_turned_occupied, 0.01);
   expectCartographerRendersTheBuilding(r);
+  EXPECT_GE(r.cartographer_at_5cm.wallFacesOccupied(), 0.95);  // a 0.05 m map: its cells are the painter's
 }
 
 TEST(RoundTrip, ReproducesABundledIfcStorey) {
@@ -138,6 +149,7 @@ TEST(RoundTrip, ReproducesABundledIfcStorey) {
   EXPECT_GE(r.visible_occupied_recovered, 0.95);
   EXPECT_LT(r.free_turned_occupied, 0.01);
   expectCartographerRendersTheBuilding(r);
+  EXPECT_GE(r.cartographer_at_5cm.wallFacesOccupied(), 0.95);
 }
 
 // The insertion model stays available and is what it was: SLAM-like grids in which free space crossed by few beams
@@ -149,4 +161,8 @@ TEST(RoundTrip, TheInsertionModelLeavesLittleSeenFreeSpaceGrey) {
   const RoundTrip r = roundTrip(std::string(SHARED_DATA_DIR) + "/ogm/OGM_empty.yaml", options);
   EXPECT_GE(r.visible_occupied_recovered, 0.95);  // our renderer sums the evidence: still the building
   EXPECT_LT(r.cartographer.freeCellsFree(), 0.85);
+  // Painted at 0.05 m as the issue measured it with the real tool (51 % of the wall faces, 73 % of the free
+  // cells with nodes 0.25 m apart): the model of its resampling agrees.
+  EXPECT_LT(r.cartographer_at_5cm.wallFacesOccupied(), 0.7);
+  EXPECT_LT(r.cartographer_at_5cm.freeCellsFree(), 0.85);
 }

@@ -207,6 +207,32 @@ TEST(CartographerPainter, PaintsDeltaThroughPremultipliedAlphaSubmapOverSubmap) 
   EXPECT_EQ(graded.at(0, 0), kUnknown);
 }
 
+TEST(CartographerPainter, InterpolatesLikeCairoWhereTheOutputCellsAreNotTheSubmaps) {
+  // 0.1 m cells, free but one wall row of y_idx 5 (local x 0.4..0.5).
+  PoseGraphMap map;
+  Submap s;
+  s.grid = uniformGrid(10, 0.1, 1.0, 1.0, kFreeValue);
+  for (int x = 0; x < 10; ++x) s.grid.cells[static_cast<size_t>(10 * 5 + x)] = kOccupiedValue;
+  map.submaps.push_back(s);
+  SubmapRenderOptions options;
+  options.interpolate = true;
+  options.frame = RenderFrame{0.1, 0.0, 0.0, 0.0, 10, 10};  // the submap's own cells: exact
+  const CartographerPainting aligned = paintLikeCartographer(map, options);
+  EXPECT_EQ(aligned.grey[10 * 5 + 4], 64);   // the wall (column x = 4)
+  EXPECT_EQ(aligned.grey[10 * 5 + 3], 255);
+  options.frame = RenderFrame{0.1, 0.05, 0.0, 0.0, 9, 10};  // half a cell off: every cell mixes two
+  const CartographerPainting shifted = paintLikeCartographer(map, options);
+  // Half wall (0, 63.5), half free (63.5, 0): 64 + 128 x (1 - 64/255) = 160, p 0.37: the wall greys out.
+  EXPECT_NEAR(shifted.grey[9 * 5 + 3], 160, 1);  // +-1: the weights are 0.5 up to rounding
+  EXPECT_NEAR(shifted.grey[9 * 5 + 4], 160, 1);
+  EXPECT_EQ(shifted.grey[9 * 5 + 2], 255);
+  options.frame = RenderFrame{0.1, 0.04, 0.0, 0.0, 9, 10};  // 0.4 of a cell off
+  EXPECT_EQ(paintLikeCartographer(map, options).grey[9 * 5 + 4], 141);  // 0.6 wall: 51 + 128 x (1 - 76/255)
+  options.interpolate = false;  // the nearest cell keeps the wall
+  EXPECT_EQ(paintLikeCartographer(map, options).grey[9 * 5 + 4], 64);
+  EXPECT_EQ(paintLikeCartographer(map, options).grey[9 * 5 + 3], 255);
+}
+
 // --- the real Cartographer map against the building's OGM -----------------------------------------
 
 // Distance [m] from each OGM cell to the nearest occupied OGM cell.

@@ -35,9 +35,9 @@ enum class SubmapPainting {
   // probability (p 0.1 -> 1, 0.5 -> 128, 0.9 -> 255), through premultiplied alpha: a free cell adds delta (white
   // as p -> 0.1), an occupied one darkens by |delta| / 255 (one submap at p 0.9 paints 64, black only after
   // several). The output is graded as cartographer_occupancy_grid_node publishes it: round((1 - grey/255) x 100),
-  // -1 where no submap knows the cell. Nearest-cell sampling (Cartographer's cairo filter interpolates when the
-  // output resolution differs from a submap's). cartographer_pbstream_to_ros_map paints unfinished submaps too:
-  // set include_unfinished to reproduce it.
+  // -1 where no submap knows the cell. Nearest-cell sampling, or bilinear (`interpolate`) as cairo where the output
+  // resolution differs from a submap's. cartographer_pbstream_to_ros_map paints unfinished submaps too: set
+  // include_unfinished to reproduce it.
   kCartographer,
 };
 
@@ -58,6 +58,10 @@ struct SubmapRenderOptions {
   // Transform from the pose graph's map frame to the output frame (identity: render in the map frame).
   Rigid3 output_from_map;
   SubmapPainting painting = SubmapPainting::kLogOdds;
+  // kCartographer only: sample each submap bilinearly in premultiplied (value, alpha) between the four cells around
+  // an output cell centre, as cairo's default filter does where the output's cells are not the submap's (another
+  // resolution, or placement); false: the nearest cell. One-cell wall faces then grey where they are resampled.
+  bool interpolate = false;
   // Refuse outputs larger than this (a hostile or broken file must not allocate gigabytes).
   size_t max_cells = 100000000;
 };
@@ -86,7 +90,8 @@ struct CartographerPainting {
 CartographerPainting paintLikeCartographer(const PoseGraphMap& map, const SubmapRenderOptions& options = {});
 
 // How Cartographer's painter shows a pose-graph map against the building's OGM, cell for cell in the OGM's grid
-// (options.frame is set to it; output_from_map places the pose graph's frame in the OGM's): of the OGM's wall faces
+// (options.frame is set to it, or to options.resolution over the same area, each OGM cell then reading the painted
+// cell under its centre; output_from_map places the pose graph's frame in the OGM's): of the OGM's wall faces
 // a scan can see (occupied cells with a 4-neighbour in the building's free space, FreeSpaceMask), the share
 // painted occupied (p >= occupied_threshold, the 0.65 of the yaml cartographer_pbstream_to_ros_map writes), and of
 // the free cells inside the building the share painted free (p <= free_threshold, its 0.196).

@@ -3,9 +3,10 @@
 //   rosrun ogm2pgbm pbstream_to_ogm IN.pbstream --out STEM [--resolution R] [--include-unfinished]
 //                                   [--painting ours|cartographer] [--compare MAP.yaml]
 //
-// --painting cartographer renders as cartographer_pbstream_to_ros_map does (unfinished submaps included), then
-// classifies with map_server's thresholds (0.65 / 0.196); --compare prints how Cartographer's painting of the
-// pbstream agrees with a map_server map in the same frame (wall faces painted occupied, free cells painted free).
+// --painting cartographer renders as cartographer_pbstream_to_ros_map does (unfinished submaps included, bilinear
+// resampling), then classifies with map_server's thresholds (0.65 / 0.196); --compare prints how Cartographer's
+// painting of the pbstream agrees with a map_server map in the same frame (wall faces painted occupied, free cells
+// painted free), at the map's own cells or, with --resolution R, painted at R as `-resolution R` would.
 //
 // Exit codes: 0 written, 2 bad arguments or unusable input (one error line; nothing written).
 #include <chrono>
@@ -52,6 +53,7 @@ int main(int argc, char** argv) {
       if (p == "cartographer") {
         render.painting = ogm2pgbm::SubmapPainting::kCartographer;
         render.include_unfinished = true;  // cartographer_pbstream_to_ros_map paints them all
+        render.interpolate = true;         // and resamples through cairo's filter
       } else if (p != "ours") {
         return usage("--painting must be ours or cartographer, got '" + p + "'");
       }
@@ -107,8 +109,11 @@ int main(int argc, char** argv) {
   }
   try {
     if (!compare.empty()) {
+      // At the map's own cells, or painted at --resolution (bilinear, as cairo) and read under each map cell.
       ogm2pgbm::SubmapRenderOptions check_options;
       check_options.include_unfinished = true;
+      check_options.resolution = render.resolution;
+      check_options.interpolate = render.resolution > 0.0;
       const ogm2pgbm::CartographerRenderCheck c = ogm2pgbm::checkCartographerRendering(map, reference, check_options);
       std::printf("cartographer rendering vs %s: %.1f %% of %zu visible wall faces occupied (p >= 0.65), %.1f %% of "
                   "%zu free cells inside the building free (p <= 0.196)\n",
