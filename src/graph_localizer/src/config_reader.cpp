@@ -16,6 +16,8 @@ LocalizerConfig readLocalizerConfig(const bim_map_server::ParameterSource& p) {
   get(p, "voxel_filter_size", &c.scan.voxel_filter_size);
   get(p, "max_points", &c.scan.max_points);
   get(p, "deskew", &c.scan.deskew);
+  get(p, "search_margin", &c.search_margin);
+  get(p, "violation_weight", &c.violation_weight);
   get(p, "map_sigma", &c.map_sigma);
   get(p, "map_sigma_yaw", &c.map_sigma_yaw);
   get(p, "map_constrained_ratio", &c.map_constrained_ratio);

@@ -123,15 +123,34 @@ double GraphLocalizer::violationFraction(const Pose2& pose, const std::vector<Ei
   return static_cast<double>(beyond) / points.size();
 }
 
+GraphLocalizer::Candidate GraphLocalizer::evaluate(const std::vector<Eigen::Vector2d>& points, const Pose2& guess) const {
+  Candidate c;
+  c.targets = frozenTargets(guess);
+  // Refine from the guess (a search's cell-accurate pose, a given pose); a weak prior keeps it there if the
+  // scan is degenerate.
+  c.match = matchScan(guess, points, c.targets);
+  // A refinement that slid far from its guess (along a corridor, into clutter) is not a refinement of it.
+  if (!withinMaxCorrection(guess.between(c.match.pose))) return c;
+  c.score = trackingScore(c.match.pose, points);
+  c.violation = violationFraction(c.match.pose, points);
+  c.merit = c.score - config_.violation_weight * c.violation;
+  return c;
+}
+
 bool GraphLocalizer::initialize(double stamp, const std::vector<Eigen::Vector2d>& points, const Pose2& odom,
                                 const Pose2& guess, const Acceptance& accept) {
-  const std::vector<MatchTarget> targets = frozenTargets(guess);
-  // Refine from the search's cell-accurate guess; a weak prior keeps it there if the scan is degenerate.
-  const ScanMatch m = matchScan(guess, points, targets);
-  const double score = trackingScore(m.pose, points);
-  if (score < config_.lost_score) return false;
-  const double violation = violationFraction(m.pose, points);
-  if (accept && !accept(score, violation)) return false;
+  const Candidate c = evaluate(points, guess);
+  if (c.score < config_.lost_score) return false;
+  if (accept && !accept(c.score, c.violation)) return false;
+  commit(stamp, points, odom, c);
+  return true;
+}
+
+void GraphLocalizer::commit(double stamp, const std::vector<Eigen::Vector2d>& points, const Pose2& odom,
+                            const Candidate& c) {
+  const ScanMatch& m = c.match;
+  const std::vector<MatchTarget>& targets = c.targets;
+  const double score = c.score, violation = c.violation;
   window_.clear();
   local_submap_.clear();
   WindowNode node;
@@ -160,8 +179,7 @@ bool GraphLocalizer::initialize(double stamp, const std::vector<Eigen::Vector2d>
   last_.pose = m.pose;
   last_.score = score;
   last_.violation = violation;
-  last_.covariance = Eigen::Matrix3d::Identity() * 0.01;
-  return true;
+  last_.covariance = (m.information + vague).inverse() + mapCovariance(m.information);
 }
 
 Eigen::Matrix3d GraphLocalizer::mapCovariance(const Eigen::Matrix3d& information) const {
@@ -209,7 +227,22 @@ bool GraphLocalizer::trySearch(double stamp, const std::vector<Eigen::Vector2d>&
   if (!c.found) return false;
   // A search result must be physically possible, whoever asked: hardly any of its scan behind the map's walls.
   const Acceptance possible = [this](double, double violation) { return violation < config_.max_violation_fraction; };
-  return initialize(stamp, points, odom, c.pose, accept ? accept : possible);
+  const Acceptance& ok = accept ? accept : possible;
+  const Candidate there = evaluate(points, c.pose);
+  if (there.score < config_.lost_score || !ok(there.score, there.violation)) return false;
+  if (!global) {
+    // Around a given pose the search finds the best of the window, which along a corridor's axis or among
+    // look-alike rooms is anywhere: the given pose itself, refined, stays unless the search's pose is clearly
+    // better (search_margin in the tracking score).
+    const Candidate here = evaluate(points, center);
+    if (here.score >= config_.lost_score && ok(here.score, here.violation) &&
+        there.merit < here.merit + config_.search_margin) {
+      commit(stamp, points, odom, here);
+      return true;
+    }
+  }
+  commit(stamp, points, odom, there);
+  return true;
 }
 
 LocalizerUpdate GraphLocalizer::addScan(double stamp, const std::vector<Eigen::Vector2d>& points, const Pose2& odom) {

@@ -81,6 +81,17 @@ class GraphLocalizer {
   bool withinMaxCorrection(const Pose2& correction) const;
   // Scan-to-scan edges from a new node to earlier ones of the window (and the node's own reference).
   void addScanToScanEdges(WindowNode* node) const;
+  // A pose refined from a guess, with its score and violation share (not yet taken).
+  struct Candidate {
+    std::vector<MatchTarget> targets;
+    ScanMatch match;
+    double score = 0.0;
+    double violation = 1.0;
+    double merit = -1e9;  // score - violation_weight x violation: what candidates are compared by
+  };
+  Candidate evaluate(const std::vector<Eigen::Vector2d>& points, const Pose2& guess) const;
+  // Starts tracking at a candidate: a new window, the match's information as the anchor's prior.
+  void commit(double stamp, const std::vector<Eigen::Vector2d>& points, const Pose2& odom, const Candidate& c);
   bool initialize(double stamp, const std::vector<Eigen::Vector2d>& points, const Pose2& odom, const Pose2& guess,
                   const Acceptance& accept = nullptr);
   bool trySearch(double stamp, const std::vector<Eigen::Vector2d>& points, const Pose2& odom, bool global,

@@ -105,6 +105,15 @@ struct LocalizerConfig {
   // than this share of the scan lies behind the map's walls at the refined pose.
   double handoff_max_violation_fraction = 0.05;
   double relocalization_period = 1.0;            // s between searches while initializing or lost
+  // Candidate poses are compared by their merit: the tracking score minus violation_weight x the share of the
+  // scan behind the map's walls. A point near a wall supports a pose, one in free space is merely unexplained
+  // (furniture the map lacks), one behind a wall is impossible there: a look-alike that lines furniture up
+  // with a wall pays for the beams it puts through walls.
+  double violation_weight = 3.0;
+  // Around a given pose (/initialpose, a hand-off, initial_pose_*) the search's best pose replaces the given
+  // pose (refined) only if its merit is this much higher: along a corridor or among look-alike rooms the
+  // search's best is anywhere in its window.
+  double search_margin = 0.1;
   double lost_global_after = 10.0;               // s lost before whole-map searches start
 };
 

@@ -211,6 +211,8 @@ int main(int argc, char** argv) {
     if (u.state == graph_localizer::LocalizerState::kLost && previous != graph_localizer::LocalizerState::kLost) {
       ++lost_episodes;
       std::printf("LOST at %.2f s: %s\n", t - t0, u.detail.c_str());
+    } else if (u.event == "corrected" || u.event == "relocalized") {
+      std::printf("%s at %.2f s: %s\n", u.event.c_str(), t - t0, u.detail.c_str());
     }
     previous = u.state;
     // Errors of every pose (the CSV shows them while lost too); the figures count the tracked ones.
