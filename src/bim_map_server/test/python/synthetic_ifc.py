@@ -248,3 +248,47 @@ def build_model_with_absurd_storey(path, elevation):
     b.storey("Typo Floor", elevation)
     b.f.write(str(path))
     return path
+
+
+# A gallery of free-standing walls, panes and railings on one storey, to check where the cut's faces land on
+# the grid: (kind, IFC class, thickness m, angle deg, centre x, centre y, length m). Each row of the gallery
+# varies the sub-cell offset of the centre line (the map frame's grid lies on multiples of 0.05 m).
+GALLERY_LENGTH = 2.0
+GALLERY_HEIGHT = 2.5
+
+
+def gallery_elements():
+    elements = []
+    y = 0.0
+    for thickness in (0.115, 0.24, 0.365):
+        for angle in (0.0, 17.0):
+            offsets = np.arange(20) * 0.0025 + 0.0011 if angle == 0.0 else np.arange(5) * 0.0101 + 0.0013
+            for k, offset in enumerate(offsets):
+                elements.append(("wall", "IfcWall", thickness, angle, 3.0 * k, y + offset, GALLERY_LENGTH))
+            y += 1.5
+    for kind, ifc_class, thickness in (("glass", "IfcPlate", 0.02), ("railing", "IfcRailing", 0.05)):
+        for angle in (0.0, 17.0, 45.0, 73.0):
+            for k, offset in enumerate((0.0011, 0.0137, 0.0253, 0.0389)):
+                elements.append((kind, ifc_class, thickness, angle, 3.0 * k, y + offset, GALLERY_LENGTH))
+            y += 2.5
+    return elements
+
+
+def gallery_rectangle(thickness, angle, cx, cy, length):
+    """Corners of one gallery element's footprint, counter-clockwise."""
+    a = math.radians(angle)
+    along, across = np.array([math.cos(a), math.sin(a)]), np.array([-math.sin(a), math.cos(a)])
+    half_l, half_t = length / 2 * along, thickness / 2 * across
+    centre = np.array([cx, cy])
+    return [tuple(centre + s * half_l + t * half_t) for s, t in ((-1, -1), (1, -1), (1, 1), (-1, 1))]
+
+
+def build_wall_gallery(path):
+    """Writes the gallery (IFC4, metres, one storey at elevation 0) and returns the path."""
+    b = _Builder()
+    storey = b.storey("Gallery", 0.0)
+    for index, (kind, ifc_class, thickness, angle, cx, cy, length) in enumerate(gallery_elements()):
+        curve = b.polygon_curve(gallery_rectangle(thickness, angle, cx, cy, length))
+        b.element(ifc_class, f"{kind} {index}", storey, b.extrusion(curve, 0.0, GALLERY_HEIGHT), _translation(0, 0, 0))
+    b.f.write(str(path))
+    return path

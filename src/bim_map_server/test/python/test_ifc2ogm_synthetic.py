@@ -53,10 +53,10 @@ def occupied_runs(storey, start, direction, length, step=0.005):
 
 
 def assert_wall_between(storey, start, direction, length, near_face, far_face):
-    """The only occupied stretch on the line spans the wall's faces, each to within one cell."""
+    """The only occupied stretch on the line spans the wall's faces, each to within half a cell."""
     runs = occupied_runs(storey, start, direction, length)
     assert len(runs) == 1, f"expected one wall crossing from {start} along {direction}, got {runs}"
-    (begin, end), tolerance = runs[0], storey.resolution + 0.005
+    (begin, end), tolerance = runs[0], storey.resolution / 2 + 0.005
     assert abs(begin - near_face) <= tolerance, (begin, near_face)
     assert abs(end - far_face) <= tolerance, (end, far_face)
 
@@ -76,22 +76,22 @@ STRAIGHT_FACES = [
 
 @pytest.mark.parametrize("storey_index", [0, 1])
 @pytest.mark.parametrize("start,direction,length,near,far", STRAIGHT_FACES)
-def test_straight_wall_faces_land_within_one_cell(converted, storey_index, start, direction, length, near, far):
+def test_straight_wall_faces_land_within_half_a_cell(converted, storey_index, start, direction, length, near, far):
     assert_wall_between(converted[3][storey_index], start, direction, length, near, far)
 
 
 @pytest.mark.parametrize("storey_index", [0, 1])
 @pytest.mark.parametrize("angle_deg", [-75, -50, -20, 0, 15, 40, 70])
-def test_curved_wall_faces_land_within_one_cell(converted, storey_index, angle_deg):
+def test_curved_wall_faces_land_within_half_a_cell_diagonal(converted, storey_index, angle_deg):
     angle = math.radians(angle_deg)
     direction = (math.cos(angle), math.sin(angle))
     inner = truth.ARC_RADIUS - truth.HALF
     start = (truth.ARC_CENTER[0] + (inner - 0.5) * direction[0], truth.ARC_CENTER[1] + (inner - 0.5) * direction[1])
-    # Along an oblique ray a cell's corner can reach half a diagonal further than its side.
+    # Along an oblique ray a cell's corner can reach half a diagonal beyond the face through its centre.
     storey = converted[3][storey_index]
     runs = occupied_runs(storey, start, direction, 1.2)
     assert len(runs) == 1, runs
-    tolerance = storey.resolution * math.sqrt(2) + 0.005
+    tolerance = storey.resolution * math.sqrt(2) / 2 + 0.005
     assert abs(runs[0][0] - 0.5) <= tolerance, runs
     assert abs(runs[0][1] - (0.5 + truth.THICKNESS)) <= tolerance, runs
 
@@ -246,6 +246,9 @@ def test_sidecar_lists_doors_windows_and_spaces_of_its_storey(ground, ramp, synt
     assert side["stats"]["elements_cut"] >= 9  # 8 walls and the column
     assert side["stats"]["free_area_m2"] == pytest.approx(ground.area(FREE))
     assert "IfcSpace" in side["excluded_entities"] and "IfcDoor" in side["excluded_entities"]
+    raster = side["raster"]
+    assert (raster["rule"], raster["min_coverage"], raster["section_height_m"]) == ("area coverage", 0.5, 0.3)
+    assert raster["thin_width_m"] == pytest.approx(0.05 * math.sqrt(2), abs=1e-6)
 
 
 def test_storey_index_points_at_the_files(converted, synthetic_ifc):
@@ -304,21 +307,50 @@ def _square_outline(half):
 def test_ring_shaped_section_keeps_its_hole_whatever_the_segment_order():
     """A wall running all around a room as one element must not fill the room."""
     from bim_map_server.ifc2ogm.frame import MapFrame
-    from bim_map_server.ifc2ogm.section import fill_section
+    from bim_map_server.ifc2ogm.raster import layer_cells
+    from bim_map_server.ifc2ogm.section import section_geometry
 
     segments = np.concatenate([_square_outline(2.0), _square_outline(1.5)])
     segments = segments[np.random.default_rng(7).permutation(len(segments))]
     segments[::2] = segments[::2, ::-1]  # flip some segments' direction too
+    geometry = section_geometry(segments)
+    assert geometry.area == pytest.approx(4.0**2 - 3.0**2)
     frame = MapFrame.around(-2.0, -2.0, 2.0, 2.0, 0.05, 0.5)
-    layer = np.zeros((frame.height, frame.width), bool)
-    fill_section(segments, frame).paint_into(layer)
+    layer = layer_cells(frame, [geometry])
     assert not layer[frame.cell_of(0.0, 0.0)]
     assert not layer[frame.cell_of(1.2, 0.3)]
     assert layer[frame.cell_of(1.75, 0.3)] and layer[frame.cell_of(-0.3, -1.75)]
     assert not layer[frame.cell_of(2.2, 0.0)]
-    # Outline cells are occupied, so the ring grows by at most one cell along each of its outlines.
-    ring_area = np.count_nonzero(layer) * 0.05**2
-    assert 4.0**2 - 3.0**2 <= ring_area <= 4.1**2 - 2.9**2
+    # The faces lie on cell borders here: exactly the ring's cells.
+    assert np.count_nonzero(layer) * 0.05**2 == pytest.approx(4.0**2 - 3.0**2)
+
+
+def test_small_gaps_in_an_outline_are_closed():
+    """A wall mesh missing a triangle cuts to an outline with a gap: still a solid wall."""
+    from bim_map_server.ifc2ogm.section import section_geometry
+
+    outline = _square_outline(0.5)
+    outline[0, 1] = (0.48, -0.5)  # a 2 cm gap in the south side
+    split = np.array([[(-0.5, 0.5), (0.0, 0.5 + 1e-9)], [(0.0, 0.5 - 1e-9), (0.5, 0.5)]])  # rounding apart
+    segments = np.concatenate([outline[[0, 1, 3]], split])
+    assert section_geometry(segments).area == pytest.approx(1.0, abs=0.02 * 0.001)
+
+
+def test_open_outline_keeps_its_cells():
+    """An open mesh's cut (a wall's outline with a side missing) encloses nothing but keeps its line."""
+    from bim_map_server.ifc2ogm.frame import MapFrame
+    from bim_map_server.ifc2ogm.raster import layer_cells
+    from bim_map_server.ifc2ogm.section import section_geometry
+
+    outline = _square_outline(1.0)[:3]  # three sides of a square
+    frame = MapFrame.around(-1.0, -1.0, 1.0, 1.0, 0.05, 0.5)
+    layer = layer_cells(frame, [section_geometry(outline)])
+    assert not layer[frame.cell_of(0.0, 0.0)]
+    # The sides lie on cell borders: one of the two cells beside each is kept, all along it.
+    for t in np.linspace(-0.99, 0.99, 60):
+        for (x, y), (dx, dy) in [((t, -1.0), (0, 0.01)), ((1.0, t), (0.01, 0)), ((t, 1.0), (0, 0.01))]:
+            assert layer[frame.cell_of(x - dx, y - dy)] or layer[frame.cell_of(x + dx, y + dy)], (x, y)
+    assert np.count_nonzero(layer) <= 3 * 2.0 / 0.05 + 2
 
 
 def test_cut_of_a_box_is_its_outline_at_the_plane():

@@ -4,6 +4,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from bim_map_server.cell_coverage import CellLayout
+
 
 @dataclass(frozen=True)
 class MapFrame:
@@ -49,15 +51,6 @@ class MapFrame:
     def cell_area(self):
         return self.resolution * self.resolution
 
-
-# OpenCV draws with pixel centres at integers and takes fixed-point coordinates with this many bits.
-CV_SHIFT = 4
-
-
-def to_cv_points(pixel_uv, offset_col=0, offset_row=0):
-    """Fixed-point int32 points for cv2 drawing calls, in a sub-image starting at the offsets."""
-    scale = 1 << CV_SHIFT
-    shifted = np.empty_like(pixel_uv)
-    shifted[..., 0] = pixel_uv[..., 0] - 0.5 - offset_col
-    shifted[..., 1] = pixel_uv[..., 1] - 0.5 - offset_row
-    return np.round(shifted * scale).astype(np.int32)
+    def cell_layout(self):
+        """The frame for the shared rasterization (bim_map_server.cell_coverage), row 0 at the top."""
+        return CellLayout(self.origin_x, self.origin_y, self.resolution, self.width, self.height, row0_at_top=True)

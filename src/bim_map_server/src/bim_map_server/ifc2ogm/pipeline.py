@@ -6,14 +6,15 @@ from typing import Dict, List
 
 import numpy as np
 
+from bim_map_server import cell_coverage
 from bim_map_server.ifc2ogm import incline, model, semantics
 from bim_map_server.ifc2ogm.config import CLOSING_ENTITIES, DEFAULT_EXCLUDE, ConverterConfig
 from bim_map_server.ifc2ogm.enclosure import FREE, OCCUPIED, classify
 from bim_map_server.ifc2ogm.errors import InputError
 from bim_map_server.ifc2ogm.frame import MapFrame
 from bim_map_server.ifc2ogm.progress import Progress
-from bim_map_server.ifc2ogm.raster import polygon_mask, projection_mask
-from bim_map_server.ifc2ogm.section import cut_mesh, fill_section
+from bim_map_server.ifc2ogm.raster import layer_cells
+from bim_map_server.ifc2ogm.section import cut_mesh, section_geometry
 from bim_map_server.ifc2ogm.writer import (
     StagedOutput,
     write_json,
@@ -149,7 +150,7 @@ def convert(config: ConverterConfig, progress: Progress = None) -> ConversionRes
     frame = _shared_frame(sections, config, source.path)
     progress.info(f"map frame {frame.width} x {frame.height} cells at {frame.resolution} m")
     selected_ids = {s.entity_id for s in source.selected}
-    host_footprints = {}  # host entity id -> SubMask, shared by the storeys
+    host_footprints = {}  # host entity id -> its footprint seen from above, shared by the storeys
     maps = []
     for section in [s for s in sections if s.storey.entity_id in selected_ids]:
         storey, cut = section.storey, section.cut
@@ -315,17 +316,15 @@ def _shared_frame(sections, config, path):
 
 
 def _rasterize(section, frame, elements, source, config, host_footprints, progress):
-    occupied = np.zeros((frame.height, frame.width), bool)
-    for _, segments in section.structure:
-        fill_section(segments, frame).paint_into(occupied)
-    closing = np.zeros_like(occupied)
+    occupied = layer_cells(frame, [section_geometry(segments) for _, segments in section.structure])
+    doors_closed = []
     for footprint, host in section.closing:
-        cells = polygon_mask(frame, np.asarray(footprint.exterior.coords))
         if host is not None:
             if host.entity_id not in host_footprints:
-                host_footprints[host.entity_id] = projection_mask(frame, host.vertices, host.triangles)
-            cells = cells.intersect(host_footprints[host.entity_id])
-        cells.paint_into(closing)
+                host_footprints[host.entity_id] = semantics.projected_footprint(host.vertices, host.triangles)
+            footprint = footprint.intersection(host_footprints[host.entity_id])
+        doors_closed.append(footprint)
+    closing = layer_cells(frame, doors_closed)
     result = classify(occupied, closing, frame, config.min_room_area, config.seal_gaps)
     storey = section.storey
     if result.enclosed_regions == 0:
@@ -376,6 +375,8 @@ def _write_storey(output, stem, source, storey_map, frame, config):
                 "plane_point": [round(float(v), 6) for v in cut.plane.point],
                 "plane_normal": [round(float(v), 8) for v in cut.plane.normal],
             },
+            # How the cut became cells: the section height and the rasterization rule (cell_coverage).
+            "raster": {"section_height_m": config.cut_height, **cell_coverage.describe(frame.resolution)},
             "map": {
                 "yaml": names["yaml"],
                 "resolution": frame.resolution,

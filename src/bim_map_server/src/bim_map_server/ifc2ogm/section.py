@@ -1,14 +1,15 @@
-"""Cut triangle meshes with a section plane and turn each element's cut into filled map cells."""
+"""Cut triangle meshes with a section plane and turn each element's cut into its polygons."""
 from dataclasses import dataclass
 
-import cv2
 import numpy as np
-from scipy import ndimage
-
-from bim_map_server.ifc2ogm.frame import CV_SHIFT
-from bim_map_server.ifc2ogm.raster import SubMask
+import shapely
 
 PLANE_LIFT_M = 1e-6  # see cut_mesh
+OUTLINE_GRID_M = 1e-6  # outline points this close are one (the rounding of two triangles' crossings)
+# Gaps up to this wide in an element's outline (a missing triangle) are closed; wider open pieces (an open or
+# non-manifold mesh) become bands HAIRLINE_M wide: thin parts, which keep the cells along their centre line.
+OUTLINE_GAP_M = 0.05
+HAIRLINE_M = 0.001
 
 
 @dataclass(frozen=True)
@@ -56,6 +57,9 @@ def cut_mesh(vertices, triangles, plane):
     c = tri[rows, (lonely + 2) % 3]
 
     def crossing(i, j):
+        # From the lower vertex index: the two triangles sharing an edge give bitwise the same point, so
+        # the outline closes exactly.
+        i, j = np.minimum(i, j), np.maximum(i, j)
         t = distance[i] / (distance[i] - distance[j])
         return vertices[i, :2] + t[:, None] * (vertices[j, :2] - vertices[i, :2])
 
@@ -80,27 +84,54 @@ def _odd_crossings(segments, x, y):
     return votes
 
 
-def fill_section(segments, frame):
-    """Cells covered by one element's section, as a sub-mask over its bounding box.
+def _gap_closers(loose, tolerance):
+    """Segments joining the free ends of open outline pieces to the nearest other free end within tolerance."""
+    ends = []
+    for chain in shapely.get_parts(shapely.line_merge(loose)):
+        if not chain.is_closed and chain.length > 0.0:
+            coords = np.asarray(chain.coords)[:, :2]
+            ends += [coords[0], coords[-1]]
+    if len(ends) < 2:
+        return []
+    ends = np.array(ends)
+    gaps = np.linalg.norm(ends[:, None] - ends[None], axis=2)
+    gaps[np.arange(len(ends)), np.arange(len(ends))] = np.inf
+    joins, used = [], set()
+    for flat in np.argsort(gaps, axis=None):
+        i, j = np.unravel_index(flat, gaps.shape)
+        if gaps[i, j] > tolerance:
+            break
+        if i not in used and j not in used:
+            used.update((i, j))
+            joins.append(shapely.LineString([ends[i], ends[j]]))
+    return joins
 
-    The segments are drawn as 8-connected lines, which a 4-connected flood from the box border cannot
-    cross; so regions the flood does not reach are enclosed by the section outline, whatever the order
-    of the segments. An enclosed region is material unless rays from it cross the outline an even
-    number of times (the hole of a ring-shaped wall, a column's hollow): open or non-manifold meshes
-    then still give their outline, and closed ones give their solid cut.
+
+def section_geometry(segments):
+    """One element's cut as polygons: the faces its outline encloses, material where rays from them cross
+    the outline an odd number of times (so the hole of a ring-shaped wall or a column's hollow stays out),
+    whatever the order and direction of the segments. Gaps up to OUTLINE_GAP_M in the outline are closed;
+    pieces that still enclose nothing (an open or non-manifold mesh) are kept as hairline bands, so such an
+    element still gives its outline.
     """
-    sub, uv = SubMask.covering(frame, segments.reshape(-1, 2))
-    mask = sub.mask
-    cv2.polylines(mask, sub.cv_points(uv).reshape(-1, 2, 2), False, 1, 1, cv2.LINE_8, CV_SHIFT)
-    labels, count = ndimage.label(mask == 0)
-    if count > 1:
-        border = np.unique(np.concatenate([labels[0], labels[-1], labels[:, 0], labels[:, -1]]))
-        enclosed = np.setdiff1d(np.arange(1, count + 1), border)
-        if len(enclosed):
-            first_cells = ndimage.minimum_position(labels, labels, enclosed)
-            keep = np.zeros(count + 1, bool)
-            for label_id, (r, c) in zip(enclosed, first_cells):
-                x, y = frame.cell_center(sub.row0 + r, sub.col0 + c)
-                keep[label_id] = sum(_odd_crossings(segments, x, y)) >= 2
-            mask |= keep[labels].astype(np.uint8)
-    return sub
+    lines = shapely.linestrings(segments)
+    lines = lines[shapely.length(lines) > 0.0]
+    if not len(lines):
+        return shapely.Polygon()
+    noded = shapely.union_all(lines, grid_size=OUTLINE_GRID_M)  # nodes touching and overlapping segments
+    faces, cuts, dangles, invalid = shapely.polygonize_full([noded])
+    loose = shapely.union_all([cuts, dangles, invalid])
+    closers = _gap_closers(loose, OUTLINE_GAP_M) if not loose.is_empty else []
+    if closers:
+        noded = shapely.union_all([noded, *closers], grid_size=OUTLINE_GRID_M)
+        faces, cuts, dangles, invalid = shapely.polygonize_full([noded])
+        loose = shapely.union_all([cuts, dangles, invalid])
+        segments = np.concatenate([segments, [np.asarray(c.coords)[:, :2] for c in closers]])
+    material = []
+    for face in shapely.get_parts(faces):
+        point = face.point_on_surface()
+        if sum(_odd_crossings(segments, point.x, point.y)) >= 2:
+            material.append(face)
+    if not loose.is_empty:
+        material.append(shapely.buffer(loose, HAIRLINE_M / 2, cap_style="flat"))
+    return shapely.union_all(material) if material else shapely.Polygon()

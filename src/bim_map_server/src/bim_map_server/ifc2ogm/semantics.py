@@ -48,6 +48,13 @@ def convex_footprint(mesh) -> Optional[Polygon]:
     return hull if isinstance(hull, Polygon) and hull.area > 1e-8 else None
 
 
+def projected_footprint(vertices, triangles):
+    """What a mesh covers seen from above (concave parts and curves kept), as a (multi)polygon."""
+    corners = vertices[triangles][:, :, :2]
+    polygons = shapely.polygons(corners)
+    return shapely.union_all(polygons[shapely.area(polygons) > 1e-10])
+
+
 def _largest(geometry) -> Optional[Polygon]:
     polygons = [g for g in getattr(geometry, "geoms", [geometry]) if isinstance(g, Polygon) and g.area > 1e-6]
     return max(polygons, key=lambda p: p.area) if polygons else None
@@ -62,9 +69,7 @@ def space_outline(mesh, plane) -> Optional[Polygon]:
         outline = _largest(shapely.make_valid(faces)) if not faces.is_empty else None
         if outline is not None:
             return shapely.Polygon(outline.exterior)
-    triangles = mesh.vertices[mesh.triangles][:, :, :2]
-    footprint = shapely.union_all(shapely.polygons(triangles[shapely.area(shapely.polygons(triangles)) > 1e-10]))
-    outline = _largest(footprint)
+    outline = _largest(projected_footprint(mesh.vertices, mesh.triangles))
     return shapely.Polygon(outline.exterior) if outline is not None else None
 
 
