@@ -14,6 +14,12 @@ import cv2
 import numpy as np
 import yaml
 
+try:  # the project's one rasterization rule, from bim_map_server's Python package (install/setup.bash)
+    from bim_map_server.cell_coverage import CellLayout, occupied_mask
+except ImportError as e:  # pragma: no cover - a workspace that is not built or not sourced
+    raise ImportError(f"scenario_bench needs bim_map_server's Python package ({e}): build the workspace "
+                      "(scripts/build.sh) and source install/setup.bash, as bench/run does") from None
+
 FREE = 0
 OCCUPIED = 100
 UNKNOWN = -1
@@ -128,19 +134,8 @@ def save_map(grid: GridMap, stem: str) -> str:
 
 
 def rasterize_polygon(grid: GridMap, polygon) -> np.ndarray:
-    """Boolean mask of the cells whose centre lies inside a shapely polygon (or multipolygon)."""
-    mask = np.zeros(grid.cells.shape, np.uint8)
-    geoms = getattr(polygon, "geoms", [polygon])
-    for g in geoms:
-        if g.is_empty:
-            continue
-        rings = [np.asarray(g.exterior.coords)] + [np.asarray(r.coords) for r in g.interiors]
-        pts = []
-        for ring in rings:
-            c, r = grid.to_cell(ring[:, 0], ring[:, 1])
-            # fillPoly fills pixels whose centre is inside when given coordinates of pixel centres (x - 0.5).
-            pts.append(np.round(np.stack([c - 0.5, r - 0.5], axis=1) * 16).astype(np.int32))
-        cv2.fillPoly(mask, [pts[0]], 1, lineType=cv2.LINE_8, shift=4)
-        if len(pts) > 1:
-            cv2.fillPoly(mask, pts[1:], 0, lineType=cv2.LINE_8, shift=4)
-    return mask.astype(bool)
+    """Boolean mask of the cells a shapely polygon (or multipolygon) occupies by the project's rule
+    (bim_map_server.cell_coverage, as ifc2ogm's maps): at least half of the cell covered, and the centre
+    line of parts too thin for that (a chair leg, a panel), so none of them is lost."""
+    layout = CellLayout(grid.origin[0], grid.origin[1], grid.resolution, grid.width, grid.height)
+    return occupied_mask(polygon, layout)

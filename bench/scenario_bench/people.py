@@ -7,6 +7,7 @@ from dataclasses import dataclass
 
 import cv2
 import numpy as np
+from scipy import ndimage
 
 from .gridplan import GridPlanner, PlanningError
 from .rooms import Room
@@ -40,9 +41,16 @@ def walk_people(blocked: np.ndarray, grid, rooms: list[Room], route: Route, cfg:
     ok = (rr >= 0) & (rr < on_route.shape[0]) & (cc >= 0) & (cc < on_route.shape[1])
     on_route[rr[ok], cc[ok]] = 1
     away = cv2.distanceTransform(1 - on_route, cv2.DIST_L2, 5) * planner.resolution >= 0.8
+    # People start and go only where they can walk to the others: furniture and clutter may leave pockets of
+    # free floor no person fits into or out of, and someone placed in one would never move.
+    labels, count = ndimage.label(planner.feasible, structure=np.ones((3, 3)))
+    walkable = planner.feasible
+    if count > 1:
+        sizes = ndimage.sum_labels(planner.feasible, labels, np.arange(1, count + 1))
+        walkable = labels == 1 + int(np.argmax(sizes))
     masks = []
     for r in rooms:
-        m = _coarse(r.mask, planner) & planner.feasible
+        m = _coarse(r.mask, planner) & walkable
         if (m & away).sum() >= 10:
             m = m & away
         if m.any():

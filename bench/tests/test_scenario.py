@@ -3,15 +3,18 @@ the route stays drivable, people walk as specified, and everything is reproducib
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 
 import cv2
 import numpy as np
 import pytest
 from conftest import scenario_config
 from scenario_bench.grid import FREE, OCCUPIED
+from scenario_bench.gridplan import GridPlanner
 from scenario_bench.people import PeopleConfig, walk_people
 from scenario_bench.rooms import EXTERIOR, PARTITION
-from scenario_bench.scenario import build_scenarios
+from scenario_bench.route import plan_route
+from scenario_bench.scenario import build_scenarios, stream_rng
 
 
 def _wall_samples(scen, spacing=0.05):
@@ -147,7 +150,15 @@ def test_the_route_is_drivable_in_every_world_and_visits_the_rooms(scen):
         # The LiDAR (0.2 m ahead) stands in free space too.
         lx, ly = route.x + 0.2 * np.cos(route.yaw), route.y + 0.2 * np.sin(route.yaw)
         assert all(w.grid.value_at(x, y) == FREE for x, y in zip(lx[::10], ly[::10])), name
-    assert set(route.rooms_visited) == {r.name for r in scen.rooms}
+    # The tour goes through every room. The tests' 60 s cut of it may end before the last room (the bench's
+    # sequences are 150 s): the rooms it enters are the full tour's first ones, in the same order.
+    cfg = scenario_config(1)
+    planner = GridPlanner(scen.worlds["S1"].blocked | scen.worlds["S2"].blocked, scen.worlds["S1"].grid.resolution,
+                          scen.worlds["S1"].grid.origin, clearance=cfg.route.robot_radius + cfg.route.margin)
+    tour = plan_route(planner, scen.rooms, replace(cfg.route, duration=150.0), stream_rng(cfg.seed, "route"))
+    assert set(tour.rooms_visited) == {r.name for r in scen.rooms}
+    assert route.rooms_visited == tour.rooms_visited[:len(route.rooms_visited)]
+    assert len(route.rooms_visited) >= len(scen.rooms) - 1
     assert route.duration == pytest.approx(60.0, abs=0.02)
     v = route.speeds()
     dt = np.diff(route.t)
