@@ -303,7 +303,9 @@ TEST_F(GmclFilterTest, RejectsUnusableMaps) {
 // A BIM has no furniture. In the bench's furnished world of the FZK-Haus ground floor (S2, seed 1: cabinets,
 // beds and shelves hide about 60 % of the walls at laser height), the likelihood field prefers poses that lay
 // furniture faces onto the BIM's walls; the beam model, which explains short returns and penalizes returns
-// beyond a wall, keeps the true pose best far more often.
+// beyond a wall, keeps the true pose best far more often. The world is bench S2 of seed 1 with the 60 s test
+// route, made from maps/ (rasterized by area coverage since issue 18: 36 of 120 poses vs 2; of the first 40 it
+// was 8 vs 1, too few poses to tell the models apart reliably; 400 poses: 113 vs 11).
 TEST(LaserModel, BeamModelPrefersTheTruePoseInAFurnishedWorldMoreOftenThanTheLikelihoodField) {
   const auto map = bim_map_server::loadMap(std::string(WORKSPACE_MAPS_DIR) + "/AC20-FZK-Haus/AC20-FZK-Haus_Erdgeschoss.yaml");
   const auto world = bim_map_server::loadMap(std::string(TEST_DATA_DIR) + "/fzk_erdgeschoss_s2_world.yaml");
@@ -328,7 +330,7 @@ TEST(LaserModel, BeamModelPrefersTheTruePoseInAFurnishedWorldMoreOftenThanTheLik
   fb.setMap(map);
   ff.setMap(map);
   int poses = 0, best[2] = {0, 0};
-  while (poses < 40) {
+  while (poses < 120) {
     const double x = ux(rng), y = uy(rng), yaw = uyaw(rng);
     if (!clear(x, y)) continue;
     ++poses;
