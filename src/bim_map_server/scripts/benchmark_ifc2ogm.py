@@ -1,6 +1,6 @@
 #!/usr/bin/env python3
-"""Benchmark ifc2ogm: convert every model in a folder, one child process each, and tabulate time,
-peak memory and mapped floor area.
+"""Benchmark ifc2ogm: convert every model in a folder, one child process each, and tabulate time (wall and
+CPU: on a loaded machine the CPU seconds are the figure to compare), peak memory and mapped floor area.
 
 Usage: .venv/bin/python src/bim_map_server/scripts/benchmark_ifc2ogm.py [--models DIR] [--out DIR]
 """
@@ -24,7 +24,7 @@ DEFAULT_MODELS = Path("/work/shared/data/ifc")
 
 
 def convert(model, out_dir):
-    """Runs the converter in a child and returns (exit code, wall seconds, peak RSS MB, stderr)."""
+    """Runs the converter in a child and returns (exit code, wall seconds, CPU seconds, peak RSS MB, stderr)."""
     env = dict(os.environ)
     env["PYTHONPATH"] = os.pathsep.join([str(PACKAGE_PYTHON)] + [p for p in [env.get("PYTHONPATH")] if p])
     command = [sys.executable, "-m", "bim_map_server.ifc2ogm", str(model), "--out", str(out_dir), "--quiet"]
@@ -37,7 +37,8 @@ def convert(model, out_dir):
         seconds = time.perf_counter() - start
         errors.seek(0)
         stderr = errors.read().decode("utf-8", "replace")
-    return child.returncode, seconds, usage.ru_maxrss / 1024.0, stderr  # ru_maxrss is in KiB on Linux
+    cpu = usage.ru_utime + usage.ru_stime
+    return child.returncode, seconds, cpu, usage.ru_maxrss / 1024.0, stderr  # ru_maxrss is in KiB on Linux
 
 
 def free_area(out_dir, stem):
@@ -60,7 +61,10 @@ def main(argv=None):
         print(f"benchmark_ifc2ogm: no .ifc files in {args.models}", file=sys.stderr)
         return 2
     root = args.out or Path(tempfile.mkdtemp(prefix="ifc2ogm-bench-"))
-    header = f"{'model':<24} {'storeys':>7} {'total s':>8} {'s/storey':>9} {'peak MB':>8} {'free m²':>9} {'m²/s':>8}"
+    header = (
+        f"{'model':<24} {'storeys':>7} {'total s':>8} {'s/storey':>9} {'CPU s':>7} {'CPU s/storey':>12} "
+        f"{'peak MB':>8} {'free m²':>9} {'m²/s':>8}"
+    )
     print(f"ifc2ogm benchmark, {os.cpu_count()} cores, Python {sys.version.split()[0]}")
     print(header)
     print("-" * len(header))
@@ -69,7 +73,7 @@ def main(argv=None):
         for model in models:
             from_stem = model.stem
             out_dir = root / from_stem
-            code, seconds, peak_mb, stderr = convert(model, out_dir)
+            code, seconds, cpu, peak_mb, stderr = convert(model, out_dir)
             if code != 0:
                 failures += 1
                 message = stderr.strip().splitlines()[-1] if stderr.strip() else f"exit {code}"
@@ -77,7 +81,8 @@ def main(argv=None):
                 continue
             storeys, area = free_area(out_dir, sanitize_id(from_stem))
             print(
-                f"{from_stem:<24} {storeys:>7} {seconds:>8.2f} {seconds / storeys:>9.2f} {peak_mb:>8.0f} "
+                f"{from_stem:<24} {storeys:>7} {seconds:>8.2f} {seconds / storeys:>9.2f} {cpu:>7.2f} "
+                f"{cpu / storeys:>12.2f} {peak_mb:>8.0f} "
                 f"{area:>9.1f} {area / seconds:>8.1f}"
             )
     finally:
