@@ -22,7 +22,7 @@ MIN_COVERAGE = 0.5
 THIN_WIDTH_CELLS = math.sqrt(2.0)
 # Coverage below this is rounding noise (1e-4 of a 5 cm cell is 0.25 mm²).
 NOISE = 1e-4
-SMALL_PIECE_CELLS = 2.0  # a thin piece shorter than this (a post, a chair leg) gets the one cell holding most of it
+SMALL_PIECE_CELLS = 2.0  # a thin piece within a circle this wide (a post, a chair leg) gets the one cell holding most of it
 TILE_CELLS = 1024
 _MITRE_LIMIT = 10.0  # the opening that finds thin parts keeps corners down to 11.5 degrees sharp
 
@@ -265,9 +265,7 @@ def _thin_cells(thin, layout, row0, col0, rows, cols):
     cells = np.zeros((rows, cols), bool)
     if not len(pieces):
         return cells
-    boxes = shapely.get_coordinates(shapely.oriented_envelope(pieces)).reshape(len(pieces), -1, 2)
-    sides = np.linalg.norm(np.diff(boxes[:, :3], axis=1), axis=2)  # the envelope's two side lengths
-    small = sides.max(axis=1) < SMALL_PIECE_CELLS * layout.resolution
+    small = 2 * shapely.minimum_bounding_radius(pieces) < SMALL_PIECE_CELLS * layout.resolution
     for piece in pieces[small]:
         block = coverage(piece, layout)
         if block.cells.size:
@@ -311,7 +309,7 @@ def describe(resolution):
         "rule": RULE,
         "min_coverage": MIN_COVERAGE,
         "thin_width_m": round(THIN_WIDTH_CELLS * resolution, 6),
-        "thin_parts": "centre line (a piece shorter than %g cells: its most covered cell)" % SMALL_PIECE_CELLS,
+        "thin_parts": "centre line (a piece within a circle %g cells wide: its most covered cell)" % SMALL_PIECE_CELLS,
     }
 
 
