@@ -55,9 +55,10 @@ class Storey:
     def pbstream(self, quiet: bool = True) -> str:
         """The pose-graph map of the as-designed map (`ogm2pgbm MAP.yaml -o MAP.pbstream`), cached beside it."""
         out = os.path.splitext(self.yaml_path)[0] + ".pbstream"
-        if os.path.isfile(out) and os.path.getmtime(out) >= os.path.getmtime(self.yaml_path):
+        exe = find_executable("ogm2pgbm", "ogm2pgbm")
+        if os.path.isfile(out) and os.path.getmtime(out) >= max(os.path.getmtime(self.yaml_path), os.path.getmtime(exe)):
             return out
-        cmd = [find_executable("ogm2pgbm", "ogm2pgbm"), self.yaml_path, "-o", out, "--no-preview", "--threads", "1"]
+        cmd = [exe, self.yaml_path, "-o", out, "--no-preview", "--threads", "1"]
         if quiet:
             cmd.append("--quiet")
         r = subprocess.run(cmd, capture_output=True, text=True)
@@ -150,6 +151,22 @@ def _file_digest(path: str) -> str:
     return hashlib.sha1(f"{os.path.abspath(path)}:{st.st_size}:{st.st_mtime_ns}".encode()).hexdigest()
 
 
+def _converter_digest() -> str:
+    """The installed ifc2ogm's sources: a conversion is redone when the converter changed."""
+    try:
+        import bim_map_server
+    except ImportError:
+        return ""
+    root = os.path.dirname(os.path.abspath(bim_map_server.__file__))
+    h = hashlib.sha1()
+    for dirpath, _, files in sorted(os.walk(root)):
+        for f in sorted(files):
+            if f.endswith(".py"):
+                with open(os.path.join(dirpath, f), "rb") as fh:
+                    h.update(fh.read())
+    return h.hexdigest()
+
+
 def convert_ifc(ifc: str, out_dir: str, storey: str | None = None, resolution: float = 0.05,
                 log=print) -> Storey:
     """Converts one storey of an IFC model with ifc2ogm into out_dir (reused when the IFC is unchanged).
@@ -159,7 +176,7 @@ def convert_ifc(ifc: str, out_dir: str, storey: str | None = None, resolution: f
         raise StoreyError(f"{ifc}: no such IFC file")
     model = os.path.splitext(os.path.basename(ifc))[0]
     stamp_path = os.path.join(out_dir, ".ifc2ogm-stamp.json")
-    stamp = {"ifc": _file_digest(ifc), "resolution": resolution}
+    stamp = {"ifc": _file_digest(ifc), "resolution": resolution, "converter": _converter_digest()}
     index_path = None
     if os.path.isfile(stamp_path):
         with open(stamp_path) as f:
