@@ -186,10 +186,15 @@ Eigen::Matrix3d GraphLocalizer::mapCovariance(const Eigen::Matrix3d& information
   Eigen::Matrix3d out = Eigen::Matrix3d::Zero();
   const Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d> es(information.topLeftCorner<2, 2>());
   const double best = es.eigenvalues().maxCoeff();
-  for (int k = 0; k < 2 && best > 0.0; ++k)
-    if (es.eigenvalues()(k) >= config_.map_constrained_ratio * best)
-      out.topLeftCorner<2, 2>() += config_.map_sigma * config_.map_sigma * es.eigenvectors().col(k) *
+  // A direction that fewer of the scan's walls constrain depends more on each of them: the map's error there
+  // grows as the information falls (sigma^2 x best / lambda), down to map_constrained_ratio; below that the
+  // direction counts as unconstrained (the window's odometry-driven uncertainty is what holds there).
+  for (int k = 0; k < 2 && best > 0.0; ++k) {
+    const double lambda = es.eigenvalues()(k);
+    if (lambda >= config_.map_constrained_ratio * best)
+      out.topLeftCorner<2, 2>() += config_.map_sigma * config_.map_sigma * (best / lambda) * es.eigenvectors().col(k) *
                                    es.eigenvectors().col(k).transpose();
+  }
   if (information(2, 2) > 0.0) out(2, 2) += config_.map_sigma_yaw * config_.map_sigma_yaw;
   return out;
 }

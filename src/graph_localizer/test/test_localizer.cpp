@@ -1,6 +1,8 @@
 // The localizer pipeline on simulated runs: tracking accuracy, determinism, lost detection, relocalization.
 #include <gtest/gtest.h>
 
+#include <Eigen/Eigenvalues>
+
 #include "graph_localizer/graph_localizer.h"
 #include "ogm2pgbm/motion.h"
 #include "ogm2pgbm/run_simulator.h"
@@ -346,4 +348,133 @@ TEST(GraphLocalizer, ScanToScanEdgesHoldTheHeadingWhereClutterHidesTheWalls) {
   EXPECT_LT(with.rmse_yaw, 0.75 * without.rmse_yaw);
   EXPECT_LT(with.rmse_yaw, 0.3 * M_PI / 180);
   EXPECT_LT(with.rmse, 0.03);
+}
+
+namespace {
+
+// A straight drive at `speed` along +x from `start` for `duration` s, scans at 40 Hz, with the bench's wheel
+// odometry (its alphas, per 0.2 m increment).
+SimRun driveStraight(const Pose2& start, double speed, double duration, uint64_t seed) {
+  std::vector<ogm2pgbm::Pose2D> poses;
+  for (double t = 0.0; t <= duration + 1e-9; t += 0.025) {
+    const Pose2 p = start * Pose2(speed * t, 0.0, 0.0);
+    poses.push_back({p.x, p.y, p.yaw});
+  }
+  ogm2pgbm::OdometryNoise noise;
+  noise.alpha1 = 0.03, noise.alpha2 = 0.0006, noise.alpha3 = 0.02, noise.alpha4 = 0.002, noise.seed = seed;
+  const auto odom = ogm2pgbm::simulateWheelOdometry(poses, noise, 0.2, 0.2);
+  SimRun r;
+  for (size_t i = 0; i < poses.size(); ++i) {
+    r.truth.emplace_back(poses[i].x, poses[i].y, poses[i].yaw);
+    r.odom.emplace_back(odom[i].x, odom[i].y, odom[i].yaw);
+    r.stamps.push_back(0.025 * i);
+  }
+  return r;
+}
+
+// A 60 m corridor, 2.2 m wide, with a 1 m door every 6 m on both sides (into shallow niches): periodic.
+bim_map_server::OccupancyMap corridorWithDoors() {
+  bim_map_server::OccupancyMap m(1240, 120, 0.05, -1.0, -1.0, bim_map_server::kUnknown);
+  for (int y = 0; y < m.height; ++y)
+    for (int x = 0; x < m.width; ++x) {
+      const double wx = -1.0 + (x + 0.5) * 0.05, wy = -1.0 + (y + 0.5) * 0.05;
+      const bool in_corridor = wx > 0.0 && wx < 60.0 && wy > 0.0 && wy < 2.2;
+      const double u = std::fmod(wx, 6.0);
+      const bool door = wx > 0.0 && wx < 60.0 && u > 2.5 && u < 3.5 && ((wy >= 2.2 && wy < 3.2) || (wy <= 0.0 && wy > -0.8));
+      const bool wall = wx > -0.2 && wx < 60.2 && wy > -1.0 && wy < 3.4;
+      m.at(x, y) = in_corridor || door ? bim_map_server::kFree : wall ? bim_map_server::kOccupied : bim_map_server::kUnknown;
+    }
+  return m;
+}
+
+}  // namespace
+
+TEST(GraphLocalizer, AlongACorridorWithPeriodicDoorsItFollowsOdometryAndKnowsIt) {
+  // Along the axis the scans repeat every 6 m and say little: the estimate must not jump there (beyond what
+  // odometry drifts), its reported uncertainty must be larger along the axis than across, and it must contain
+  // the error.
+  const bim_map_server::OccupancyMap map = corridorWithDoors();
+  const auto frozen = test::frozenMap(map);
+  const ogm2pgbm::RayCaster caster(map);
+  const SimRun run = driveStraight(Pose2(2.0, 1.1, 0.0), 1.0, 50.0, 17);
+  LocalizerConfig cfg;
+  GraphLocalizer loc(frozen, cfg);
+  loc.setPose(run.truth.front(), false);
+  std::mt19937 rng(5);
+  double worst_step = 0.0, worst_across = 0.0, previous_along = 0.0;
+  int inside = 0, counted = 0, along_wider = 0;
+  std::vector<double> ratio;
+  for (size_t i = 0; i < run.truth.size(); ++i) {
+    const LocalizerUpdate u = loc.addScan(run.stamps[i], test::scanAt(caster, run.truth[i], &rng, 0.01), run.odom[i]);
+    ASSERT_EQ(u.state, LocalizerState::kTracking) << "t = " << run.stamps[i];
+    const double along = u.pose.x - run.truth[i].x, across = u.pose.y - run.truth[i].y;
+    if (i > 0) worst_step = std::max(worst_step, std::abs(along - previous_along));
+    previous_along = along;
+    worst_across = std::max(worst_across, std::abs(across));
+    if (run.stamps[i] < 2.0) continue;
+    ++counted;
+    along_wider += u.covariance(0, 0) > 2.0 * u.covariance(1, 1);
+    ratio.push_back(u.covariance(0, 0) / u.covariance(1, 1));
+    const Eigen::Vector2d e(along, across);
+    inside += e.dot(u.covariance.topLeftCorner<2, 2>().inverse() * e) <= 5.991;
+  }
+  // Odometry drifts about 2 % along the track (1 m over 50 m); from scan to scan (25 ms) it moves millimetres.
+  std::nth_element(ratio.begin(), ratio.begin() + ratio.size() / 2, ratio.end());
+  const double median_ratio = ratio[ratio.size() / 2];
+  std::printf("corridor: worst step along the axis %.1f cm, worst across %.1f cm, variance along / across median %.1f, "
+              "more than twice in %.0f %%, error inside the 95 %% ellipse %.0f %%\n", 100 * worst_step,
+              100 * worst_across, median_ratio, 100.0 * along_wider / counted, 100.0 * inside / counted);
+  EXPECT_LT(worst_step, 0.05);
+  EXPECT_LT(worst_across, 0.03);
+  EXPECT_GT(median_ratio, 4.0);
+  EXPECT_GT(along_wider, 0.8 * counted);
+  EXPECT_GT(inside, 0.9 * counted);
+}
+
+namespace {
+
+// Six identical rooms (4 x 4 m, a 1 m door to a corridor at the same place in each) in a row.
+bim_map_server::OccupancyMap identicalRooms() {
+  bim_map_server::OccupancyMap m(560, 200, 0.05, -1.0, -1.0, bim_map_server::kUnknown);
+  for (int y = 0; y < m.height; ++y)
+    for (int x = 0; x < m.width; ++x) {
+      const double wx = -1.0 + (x + 0.5) * 0.05, wy = -1.0 + (y + 0.5) * 0.05;
+      const bool outline = wx > -0.2 && wx < 24.4 && wy > -0.2 && wy < 6.8;
+      const double u = std::fmod(wx + 1.0, 4.1) - 1.0;  // position in a room's module, rooms 4 m + 0.1 m wall
+      const bool room = wx > 0.0 && wx < 24.5 && wy > 0.0 && wy < 4.0 && u > 0.0 && u < 4.0;
+      const bool door = wx > 0.0 && wx < 24.5 && u > 1.5 && u < 2.5 && wy >= 4.0 && wy < 4.1;
+      const bool corridor = wx > 0.0 && wx < 24.4 && wy >= 4.1 && wy < 6.6;
+      m.at(x, y) = room || door || corridor ? bim_map_server::kFree : outline ? bim_map_server::kOccupied : bim_map_server::kUnknown;
+    }
+  return m;
+}
+
+}  // namespace
+
+TEST(GraphLocalizer, InIdenticalRoomsStartedOffItConvergesOrSaysLostNeverTracksConfidentlyOff) {
+  const bim_map_server::OccupancyMap map = identicalRooms();
+  const auto frozen = test::frozenMap(map);
+  const ogm2pgbm::RayCaster caster(map);
+  for (const Pose2& offset : {Pose2(0.2, 0.0, 0.0), Pose2(0.0, -0.2, 0.0), Pose2(0.14, 0.14, 0.05)}) {
+    // In the third room, driving to and fro; started 20 cm off (a given initial pose, searched around).
+    const SimRun run = driveStraight(Pose2(8.8, 1.0, 0.6), 0.5, 8.0, 3);
+    GraphLocalizer loc(frozen, LocalizerConfig{});
+    loc.setPose(run.truth.front() * offset, true);
+    std::mt19937 rng(9);
+    bool fine_at_5s = false;
+    for (size_t i = 0; i < run.truth.size(); ++i) {
+      const LocalizerUpdate u = loc.addScan(run.stamps[i], test::scanAt(caster, run.truth[i], &rng, 0.01), run.odom[i]);
+      const double e = u.pose.distanceTo(run.truth[i]);
+      const bool tracking = u.state == LocalizerState::kTracking && u.has_pose;
+      const Eigen::Matrix2d cxy = u.covariance.topLeftCorner<2, 2>();
+      const double sigma = std::sqrt(Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d>(cxy).eigenvalues().maxCoeff());
+      if (run.stamps[i] >= 5.0 && !fine_at_5s) {
+        fine_at_5s = true;
+        EXPECT_TRUE(!tracking || e < 0.05) << "offset " << offset.x << " " << offset.y << ": tracking " << e << " m off at 5 s";
+      }
+      if (run.stamps[i] >= 5.0 && tracking) {
+        EXPECT_FALSE(e > 0.1 && sigma < 0.02) << "confidently wrong at t = " << run.stamps[i] << ": " << e << " m off, sigma " << sigma;
+      }
+    }
+  }
 }

@@ -38,8 +38,9 @@ struct LocalizerConfig {
 
   // The map's own accuracy, in the reported covariance: walls rasterized to a cell and built as the BIM says
   // only within centimetres. An error every match of the same walls shares, so the window's averaging over
-  // nodes does not remove it; added in the directions the newest match constrains (along a corridor's axis the
-  // window's odometry-driven uncertainty is what counts). 0 = the window's covariance alone.
+  // nodes does not remove it; added in the directions the newest match constrains, the more the fewer walls
+  // constrain them (map_sigma^2 x the best direction's information over theirs; along a corridor's axis, beyond
+  // map_constrained_ratio, the window's odometry-driven uncertainty is what counts). 0 = the window's alone.
   double map_sigma = 0.02;                       // m
   double map_sigma_yaw = 0.003;                  // rad
   double map_constrained_ratio = 0.05;           // a direction counts as constrained above this share of the best
