@@ -8,6 +8,7 @@
 #include <random>
 #include <vector>
 
+#include "bim_map_server/occupancy_map.h"
 #include "gmcl_handoff/gmcl_config.h"
 #include "ogm2pgbm/ray_caster.h"
 
@@ -25,14 +26,28 @@ struct SimilarEnergyRegion {
 // candidate is a free position with clearance, ray-cast once in K directions; the energy of any yaw is
 // the mean over the directions inside the sensor's field of view, kept per yaw bin, so a query is a
 // scan over a table and nothing is ray-cast per scan.
+//
+// The K rays of all candidates are cast together, one sweep over the grid per direction: the rays of one
+// direction are digital lines of one slope, so the distance to the end of the line from a cell is one step
+// more than from the cell the line enters next, a row (or, for flat directions, a column) further along;
+// sweeping the rows against the direction fills every cell's distance from the row before it. Each cell is
+// visited once per direction, however long the rays (a ray cast per candidate crosses the same open space
+// again for every candidate near it). A digital line stays within half a cell of the true ray, a diagonal
+// step does not slip between two cells that touch at a corner, and the range is to the face of the cell it
+// ends in, within a cell (the energies' 8-bit steps are 3.9 cm at 10 m).
 class EnergyMap {
  public:
   struct Candidate {
     float x = 0.0f, y = 0.0f;  // laser position in the map frame [m]
   };
 
-  // Casts `config.directions` rays of at most `range_max` from every candidate of `caster`'s map.
-  EnergyMap(const ogm2pgbm::RayCaster& caster, const EnergyMapConfig& config, double range_max);
+  // Casts `config.directions` rays of at most `range_max` from every candidate of `map`. Cells are classified
+  // as ogm2pgbm's RayCaster does (>= occupied_min a wall, 0..free_max free, the rest unknown).
+  EnergyMap(const bim_map_server::OccupancyMap& map, const EnergyMapConfig& config, double range_max,
+            int free_max = 19, int occupied_min = 65);
+  // The same on `caster`'s map.
+  EnergyMap(const ogm2pgbm::RayCaster& caster, const EnergyMapConfig& config, double range_max)
+      : EnergyMap(caster.map(), config, range_max) {}
 
   // The sensor's field of view [lo, hi] relative to the laser's x axis [rad]; recomputes the per-yaw
   // energies (cheap: no ray casting). Until called, the field of view is the full circle.
