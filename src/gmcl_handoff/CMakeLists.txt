@@ -52,6 +52,7 @@ add_library(gmcl_handoff_core
   src/intelligent_filter.cpp
   src/gmcl_filter.cpp
   src/handoff_monitor.cpp
+  src/place_tracker.cpp
 )
 target_include_directories(gmcl_handoff_core PUBLIC include ${bim_map_server_INCLUDE_DIRS} ${ogm2pgbm_INCLUDE_DIRS})
 target_link_libraries(gmcl_handoff_core PUBLIC mrpt::maps mrpt::slam ${NEIGHBOUR_CORE_LIBRARIES} ${OpenCV_LIBS})
@@ -98,6 +99,7 @@ if(CATKIN_ENABLE_TESTING)
     test/test_intelligent_filter.cpp
     test/test_random_injection.cpp
     test/test_handoff_monitor.cpp
+    test/test_place_tracker.cpp
     test/test_beam_caster.cpp
     test/test_config_reader.cpp)
   target_link_libraries(test_gmcl_core gmcl_handoff_sim gtest_main)
@@ -106,6 +108,10 @@ if(CATKIN_ENABLE_TESTING)
   catkin_add_gtest(test_gmcl_filter test/test_gmcl_filter.cpp)
   target_link_libraries(test_gmcl_filter gmcl_handoff_sim gtest_main)
   target_compile_definitions(test_gmcl_filter PRIVATE ${GMCL_TEST_DEFINITIONS})
+
+  # Global localization on a mirror-symmetric floor: no hand-off before the scans tell the wings apart.
+  catkin_add_gtest(test_gmcl_mirror test/test_mirror_floor.cpp)
+  target_link_libraries(test_gmcl_mirror gmcl_handoff_sim gtest_main)
 
   # rostests: simulated bench runs (the bag is written by the test) with a fake graph localizer.
   find_package(rostest REQUIRED)

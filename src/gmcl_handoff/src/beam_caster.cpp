@@ -6,6 +6,8 @@
 #include <cmath>
 #include <stdexcept>
 
+using ogm2pgbm::RayResult;
+
 namespace gmcl_handoff {
 
 BeamCaster::BeamCaster(const bim_map_server::OccupancyMap& map, int free_max, int occupied_min)
@@ -28,24 +30,43 @@ BeamCaster::BeamCaster(const bim_map_server::OccupancyMap& map, int free_max, in
   free_distance_.assign(dist.ptr<float>(0), dist.ptr<float>(0) + map.data.size());
 }
 
-ogm2pgbm::RayResult BeamCaster::cast(double x, double y, double dx, double dy, double max_range) const {
+void BeamCaster::cast(double x, double y, const double* dx, const double* dy, const double* max_range, size_t n,
+                      ogm2pgbm::RayResult* out) const {
   using ogm2pgbm::RayEnd;
   const double gx = (x - origin_x_) / resolution_, gy = (y - origin_y_) / resolution_;
-  const double reach = max_range / resolution_;
-  // A point lies within 0.71 cells of its cell's centre and so does the nearest non-free cell's area:
-  // a step of (distance - 1.42) cells cannot cross it; near walls, half-cell steps.
   const float* dist = free_distance_.data();
   const double w = width_, h = height_;
-  double t = 0.0;
-  while (t < reach) {
-    const double px = gx + t * dx, py = gy + t * dy;
-    if (!(px >= 0.0 && py >= 0.0 && px < w && py < h)) return {t * resolution_, RayEnd::kLeftMap};
-    const size_t i = static_cast<size_t>(static_cast<int>(py)) * width_ + static_cast<int>(px);  // px, py >= 0
-    const float d = dist[i];
-    if (d <= 0.0f) return {t * resolution_, occupied_[i] ? RayEnd::kHit : RayEnd::kUnknown};
-    t += d > 1.92f ? d - 1.42f : 0.5f;
+  constexpr int kLanes = 4;
+  size_t i = 0;
+  for (; i + kLanes <= n; i += kLanes) {
+    double t[kLanes] = {0.0, 0.0, 0.0, 0.0}, reach[kLanes];
+    bool active[kLanes];
+    for (int l = 0; l < kLanes; ++l) reach[l] = max_range[i + l] / resolution_, active[l] = true;
+    int left = kLanes;
+    while (left > 0) {
+      for (int l = 0; l < kLanes; ++l) {
+        if (!active[l]) continue;
+        RayResult* o = &out[i + l];
+        if (!(t[l] < reach[l])) {
+          *o = {max_range[i + l], RayEnd::kMaxRange}, active[l] = false, --left;
+          continue;
+        }
+        const double px = gx + t[l] * dx[i + l], py = gy + t[l] * dy[i + l];
+        if (!(px >= 0.0 && py >= 0.0 && px < w && py < h)) {
+          *o = {t[l] * resolution_, RayEnd::kLeftMap}, active[l] = false, --left;
+          continue;
+        }
+        const size_t c = static_cast<size_t>(static_cast<int>(py)) * width_ + static_cast<int>(px);
+        const float d = dist[c];
+        if (d <= 0.0f) {
+          *o = {t[l] * resolution_, occupied_[c] ? RayEnd::kHit : RayEnd::kUnknown}, active[l] = false, --left;
+          continue;
+        }
+        t[l] += d > 1.92f ? d - 1.42f : 0.5f;
+      }
+    }
   }
-  return {max_range, RayEnd::kMaxRange};
+  for (; i < n; ++i) out[i] = cast(x, y, dx[i], dy[i], max_range[i]);
 }
 
 }  // namespace gmcl_handoff

@@ -11,6 +11,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <ctime>
 #include <cmath>
 #include <limits>
 #include <numeric>
@@ -24,6 +25,13 @@ using mrpt::math::TPose2D;
 using mrpt::poses::CPose2D;
 
 namespace {
+
+// CPU time of the calling thread [s].
+double threadCpuSeconds() {
+  timespec ts;
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+  return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
+}
 
 double logSumExp(const std::vector<double>& v) {
   if (v.empty()) return -std::numeric_limits<double>::infinity();
@@ -46,21 +54,14 @@ std::vector<TPose2D> drawGaussian(const TPose2D& mean, const mrpt::math::CMatrix
   return out;
 }
 
-size_t validBeams(const mrpt::obs::CObservation& obs) {
-  const auto* scan = dynamic_cast<const mrpt::obs::CObservation2DRangeScan*>(&obs);
-  size_t n = 0;
-  if (scan)
-    for (size_t i = 0; i < scan->getScanSize(); ++i) n += scan->getScanRangeValidity(i);
-  return n;
-}
-
 }  // namespace
 
 GmclFilter::GmclFilter(const GmclConfig& config)
     : config_(config),
       particles_(std::make_unique<internal::GmclParticles>(1)),
       injection_(config.recovery_alpha_slow, config.recovery_alpha_fast),
-      intelligent_(config.intelligent_fraction, config.crossover_alpha, config.mutation_probability) {
+      intelligent_(config.intelligent_fraction, config.crossover_alpha, config.mutation_probability),
+      places_(config.places) {
   if (config_.min_particles < 1 || config_.max_particles < config_.min_particles)
     throw std::invalid_argument("need 1 <= min_particles <= max_particles");
   if (config_.laser_max_beams < 2) throw std::invalid_argument("laser_max_beams must be at least 2");
@@ -144,6 +145,8 @@ void GmclFilter::initializeAround(const TPose2D& pose, const mrpt::math::CMatrix
   p.resize(poses.size());
   for (size_t i = 0; i < poses.size(); ++i) p[i].d = poses[i], p[i].log_w = 0.0;
   injection_.reset();
+  places_.reset();
+  past_scans_.clear();
   state_ = State::kRunning;
   relocalize_ = false;
   have_odom_ = false;  // the next scan updates without motion, as AMCL does after an initial pose
@@ -199,10 +202,13 @@ mrpt::obs::CActionRobotMovement2D::TMotionModelOptions GmclFilter::motionOptions
   return o;
 }
 
-void GmclFilter::ensureEnergyMap(const RangeScan& scan, const RangeLimits& limits) {
+void GmclFilter::ensureEnergyMap(const RangeScan& scan, const RangeLimits& limits, UpdateReport* report) {
   if (!energy_ || std::abs(energy_->rangeMax() - limits.max) > 1e-6) {
-    energy_ = std::make_unique<EnergyMap>(*caster_, config_.energy, limits.max);
+    const double c0 = threadCpuSeconds();
+    energy_ = std::make_unique<EnergyMap>(map_, config_.energy, limits.max);
     last_ser_stamp_ = -1.0;
+    report->energy_seconds += energy_->buildSeconds();
+    report->cpu_seconds -= threadCpuSeconds() - c0;  // the build is reported on its own
   }
   double lo, hi;
   fieldOfView(scan, &lo, &hi);
@@ -214,7 +220,7 @@ void GmclFilter::ensureEnergyMap(const RangeScan& scan, const RangeLimits& limit
 
 const SimilarEnergyRegion& GmclFilter::serFor(const RangeScan& scan, const RangeLimits& limits,
                                               UpdateReport* report) {
-  ensureEnergyMap(scan, limits);
+  ensureEnergyMap(scan, limits, report);
   if (last_ser_stamp_ != scan.stamp) {
     const double e = scanEnergy(scan, limits, energy_->yawStep());
     last_ser_ = energy_->query(e, config_.ser_energy_threshold, config_.ser_clutter_margin);
@@ -251,48 +257,63 @@ std::vector<TPose2D> GmclFilter::drawGlobalPoses(size_t n, const RangeScan& scan
   return out;
 }
 
-void GmclFilter::prepareBeams(const mrpt::obs::CObservation2DRangeScan& obs) {
-  beams_.clear();
-  const size_t m = obs.getScanSize();
-  const double yaw = obs.sensorPose.yaw();
-  mount_ = TPose2D(obs.sensorPose.x(), obs.sensorPose.y(), 0.0);
+GmclFilter::PreparedScan GmclFilter::prepare(const mrpt::obs::CObservation2DRangeScan::Ptr& obs) const {
+  PreparedScan out;
+  out.obs = obs;
+  const size_t m = obs->getScanSize();
+  const double yaw = obs->sensorPose.yaw();
+  out.mount = TPose2D(obs->sensorPose.x(), obs->sensorPose.y(), 0.0);
   // MRPT's layout: m beams spread evenly over the aperture, centred on the sensor's heading.
-  const double step = m > 1 ? obs.aperture / static_cast<double>(m - 1) : 0.0;
+  const double step = m > 1 ? obs->aperture / static_cast<double>(m - 1) : 0.0;
   for (size_t k = 0; k < m; ++k) {
-    if (!obs.getScanRangeValidity(k)) continue;
-    const double a = obs.rightToLeft ? -0.5 * obs.aperture + step * k : 0.5 * obs.aperture - step * k;
-    beams_.push_back({std::cos(yaw + a), std::sin(yaw + a), static_cast<double>(obs.getScanRange(k)), 0.0, 0.0});
+    if (!obs->getScanRangeValidity(k)) continue;
+    const double a = obs->rightToLeft ? -0.5 * obs->aperture + step * k : 0.5 * obs->aperture - step * k;
+    out.beams.push_back({std::cos(yaw + a), std::sin(yaw + a), static_cast<double>(obs->getScanRange(k)), 0.0, 0.0});
   }
-  beam_range_max_ = obs.maxRange;
+  out.range_max = obs->maxRange;
   // The parts of each beam's likelihood that do not depend on the pose.
-  p_rand_ = config_.laser_z_rand / std::max(1e-3, beam_range_max_);
-  log_rand_ = std::log(p_rand_);
+  out.p_rand = config_.laser_z_rand / std::max(1e-3, out.range_max);
+  out.log_rand = std::log(out.p_rand);
   const double lambda = config_.laser_lambda_short;
-  for (Beam2D& b : beams_) {
-    b.p_short = p_rand_ + config_.laser_z_short * lambda * std::exp(-lambda * b.range);
+  for (Beam2D& b : out.beams) {
+    b.p_short = out.p_rand + config_.laser_z_short * lambda * std::exp(-lambda * b.range);
     b.log_short = std::log(b.p_short);
   }
+  return out;
 }
 
-double GmclFilter::beamLogLikelihood(const TPose2D& pose) const {
+double GmclFilter::beamLogLikelihood(const PreparedScan& scan, const TPose2D& pose) const {
   const double c = std::cos(pose.phi), s = std::sin(pose.phi);
-  const double lx = pose.x + c * mount_.x - s * mount_.y, ly = pose.y + s * mount_.x + c * mount_.y;
+  const TPose2D& mount = scan.mount;
+  const double lx = pose.x + c * mount.x - s * mount.y, ly = pose.y + s * mount.x + c * mount.y;
   const double sigma = config_.laser_sigma_hit, inv_sigma = 1.0 / sigma;
+  constexpr size_t kChunk = 32;
+  double dx[kChunk], dy[kChunk], reach[kChunk];
+  ogm2pgbm::RayResult rays[kChunk];
   double sum = 0.0;
-  for (const Beam2D& b : beams_) {
-    // Only the stretch up to just past the return matters: a wall further away makes the return short.
-    const double reach = std::min(b.range + 3.0 * sigma, beam_range_max_);
-    const auto ray = beam_caster_->cast(lx, ly, c * b.cos_a - s * b.sin_a, s * b.cos_a + c * b.sin_a, reach);
-    if (!ray.hit()) {
-      sum += b.log_short;  // no wall before the return (or the beam left the known map): an unmapped obstacle
-      continue;
+  for (size_t first = 0; first < scan.beams.size(); first += kChunk) {
+    const size_t n = std::min(kChunk, scan.beams.size() - first);
+    for (size_t k = 0; k < n; ++k) {
+      const Beam2D& b = scan.beams[first + k];
+      dx[k] = c * b.cos_a - s * b.sin_a, dy[k] = s * b.cos_a + c * b.sin_a;
+      // Only the stretch up to just past the return matters: a wall further away makes the return short.
+      reach[k] = std::min(b.range + 3.0 * sigma, scan.range_max);
     }
-    const double z = (b.range - ray.range) * inv_sigma;
-    if (std::abs(z) >= 5.0) {
-      sum += b.range < ray.range ? b.log_short : log_rand_;  // far short of the wall, or through it
-      continue;
+    beam_caster_->cast(lx, ly, dx, dy, reach, n, rays);
+    for (size_t k = 0; k < n; ++k) {
+      const Beam2D& b = scan.beams[first + k];
+      const ogm2pgbm::RayResult& ray = rays[k];
+      if (!ray.hit()) {
+        sum += b.log_short;  // no wall before the return (or the beam left the known map): an unmapped obstacle
+        continue;
+      }
+      const double z = (b.range - ray.range) * inv_sigma;
+      if (std::abs(z) >= 5.0) {
+        sum += b.range < ray.range ? b.log_short : scan.log_rand;  // far short of the wall, or through it
+        continue;
+      }
+      sum += std::log((b.range < ray.range ? b.p_short : scan.p_rand) + config_.laser_z_hit * std::exp(-0.5 * z * z));
     }
-    sum += std::log((b.range < ray.range ? b.p_short : p_rand_) + config_.laser_z_hit * std::exp(-0.5 * z * z));
   }
   return sum;
 }
@@ -304,16 +325,15 @@ double GmclFilter::scanLogLikelihood(const RangeScan& scan, const TPose2D& pose)
   if (!validateScan(scan, limits).empty()) return none;
   const auto obs = toObservation(scan, limits, config_.laser_max_beams);
   if (!obs || countHits(scan, limits) == 0) return none;
-  prepareBeams(*obs);
   UpdateReport unused;
-  return logLikelihood(*obs, pose, &unused);
+  return logLikelihood(prepare(obs), pose, &unused);
 }
 
-double GmclFilter::logLikelihood(const mrpt::obs::CObservation& obs, const TPose2D& pose,
-                                 UpdateReport* report) const {
+double GmclFilter::logLikelihood(const PreparedScan& scan, const TPose2D& pose, UpdateReport* report) const {
   ++report->likelihood_evaluations;
-  if (config_.laser_model_type == LaserModel::kBeam) return config_.laser_likelihood_power * beamLogLikelihood(pose);
-  return config_.laser_likelihood_power * grid_->computeObservationLikelihood(obs, mrpt::poses::CPose3D(CPose2D(pose)));
+  if (config_.laser_model_type == LaserModel::kBeam) return config_.laser_likelihood_power * beamLogLikelihood(scan, pose);
+  return config_.laser_likelihood_power *
+         grid_->computeObservationLikelihood(*scan.obs, mrpt::poses::CPose3D(CPose2D(pose)));
 }
 
 bool GmclFilter::spread(const RangeScan& scan, const RangeLimits& limits, UpdateReport* report) {
@@ -335,12 +355,14 @@ bool GmclFilter::spread(const RangeScan& scan, const RangeLimits& limits, Update
   p.resize(poses.size());
   for (size_t i = 0; i < poses.size(); ++i) p[i].d = poses[i], p[i].log_w = 0.0;
   injection_.reset();
+  places_.reset();
+  past_scans_.clear();
   relocalize_ = false;
   return true;
 }
 
-void GmclFilter::step(const TPose2D& delta, const mrpt::obs::CObservation& obs, const RangeScan& scan,
-                      const RangeLimits& limits, UpdateReport* report) {
+void GmclFilter::step(const TPose2D& delta, const RangeScan& scan, const RangeLimits& limits, UpdateReport* report) {
+  const PreparedScan& obs = current_;
   auto& P = particles_->m_particles;
   // 1. Prediction (MRPT): KLD-sampling from the weighted set, each draw moved by the motion model.
   const bool moving = std::hypot(delta.x, delta.y) > 1e-9 || std::abs(delta.phi) > 1e-9;
@@ -395,7 +417,7 @@ void GmclFilter::step(const TPose2D& delta, const mrpt::obs::CObservation& obs, 
   std::vector<double> posterior(n);
   for (size_t i = 0; i < n; ++i) posterior[i] = P[i].log_w;
   report->log_mean_likelihood = logSumExp(posterior) - log_prior_sum;
-  const size_t beams = std::max<size_t>(1, validBeams(obs));
+  const size_t beams = std::max<size_t>(1, obs.beams.size());
   const double best_fit = n ? *std::max_element(gain.begin(), gain.end()) : 0.0;
   if (moving) injection_.update(best_fit / (config_.laser_likelihood_power * beams));
   const double p_inject = moving ? injection_.injectionProbability() : 0.0;
@@ -429,6 +451,17 @@ void GmclFilter::step(const TPose2D& delta, const mrpt::obs::CObservation& obs, 
     report->intelligent_moves = moves.size();
   }
 
+  // 5. The places that still explain the scans (for the hand-off gate), fitted with the particles' likelihood.
+  if (config_.places.enabled) {
+    UpdateReport counted;
+    report->place_evaluations += places_.update(
+        delta, particlePoses(), particleLogWeights(), [&](const TPose2D& pose) { return logLikelihood(obs, pose, &counted); },
+        [&](size_t back, const TPose2D& pose) { return logLikelihood(past_scans_.at(back - 1), pose, &counted); },
+        past_scans_.size());
+    past_scans_.push_front(current_);
+    while (past_scans_.size() > static_cast<size_t>(std::max(0, config_.places.history))) past_scans_.pop_back();
+  }
+
   particles_->normalizeWeights();
   if (!pf_.m_options.adaptiveSampleSize && particles_->ESS() < pf_.m_options.BETA)
     particles_->performResampling(pf_.m_options);
@@ -457,11 +490,40 @@ void GmclFilter::updateEstimate(const RangeScan& scan, const RangeLimits& limits
   }
   estimate_.match_score = used ? static_cast<double>(agree) / used : 0.0;
   estimate_.consistency = used ? 1.0 - static_cast<double>(through) / used : 0.0;
+  PlaceSummary& s = estimate_.places;
+  s.tracked = config_.places.enabled;
+  s.count = places_.size();
+  s.log_ratio = places_.logRatio();
+  s.refuted = places_.refuted();
+  s.at_best = !places_.places().empty() && places_.samePlace(estimate_.pose, places_.places().front().pose);
+}
+
+bool GmclFilter::followPlaces(UpdateReport* report) {
+  // One place is left and the particles are not at it: they converged at a place the scans ruled out
+  // (resampling dropped the right mode earlier), or they lost it and spread again. They are redrawn
+  // around the place that is left, as after an initial pose there. A filter that is still spread out while
+  // no place was told apart yet (the first updates of a global localization) converges by itself.
+  if (!config_.places.enabled || places_.size() != 1 || estimate_.places.at_best) return false;
+  const double t = config_.handoff.cov_threshold;
+  const bool converged = estimate_.cov(0, 0) < t && estimate_.cov(1, 1) < t && estimate_.cov(2, 2) < t;
+  if (!converged && places_.refuted() == 0) return false;
+  mrpt::math::CMatrixDouble33 cov;
+  cov.setZero();
+  cov(0, 0) = cov(1, 1) = 0.25 * config_.places.separation_xy * 0.25 * config_.places.separation_xy;
+  cov(2, 2) = 0.25 * config_.places.separation_yaw * 0.25 * config_.places.separation_yaw;
+  const auto poses = drawGaussian(places_.places().front().pose, cov, particles_->m_particles.size());
+  auto& p = particles_->m_particles;
+  p.resize(poses.size());
+  for (size_t i = 0; i < poses.size(); ++i) p[i].d = poses[i], p[i].log_w = logLikelihood(current_, poses[i], report);
+  particles_->normalizeWeights();
+  report->reseeded = true;
+  return true;
 }
 
 UpdateReport GmclFilter::process(const TPose2D& odom, const RangeScan& scan, bool force) {
   UpdateReport report;
   const auto t0 = std::chrono::steady_clock::now();
+  const double c0 = threadCpuSeconds();
   if (!grid_) {
     report.skipped = "no map yet";
     return report;
@@ -481,16 +543,16 @@ UpdateReport GmclFilter::process(const TPose2D& odom, const RangeScan& scan, boo
                      ") m (the rest NaN, Inf, negative or out of range)";
     return report;
   }
-  prepareBeams(*obs);
+  current_ = prepare(obs);
   try {
-    if (config_.use_ser) ensureEnergyMap(scan, limits);  // built once, at the first scan of a map
+    if (config_.use_ser) ensureEnergyMap(scan, limits, &report);  // built once, at the first scan of a map
     if (state_ == State::kSpreadPending) {
       if (!spread(scan, limits, &report)) {
         report.skipped = "global localization impossible: the map has no free space";
         return report;
       }
       report.spread = true;
-      step(TPose2D(), *obs, scan, limits, &report);
+      step(TPose2D(), scan, limits, &report);
       state_ = State::kRunning;
       last_odom_ = odom;
       have_odom_ = true;
@@ -504,10 +566,11 @@ UpdateReport GmclFilter::process(const TPose2D& odom, const RangeScan& scan, boo
       const bool moved = std::hypot(delta.x, delta.y) >= config_.update_min_d ||
                          std::abs(mrpt::math::wrapToPi(delta.phi)) >= config_.update_min_a;
       if (!moved && !force) return report;
-      step(delta, *obs, scan, limits, &report);
+      step(delta, scan, limits, &report);
       last_odom_ = odom;
     }
     updateEstimate(scan, limits);
+    if (followPlaces(&report)) updateEstimate(scan, limits);
     report.updated = true;
   } catch (const std::exception& e) {
     // MRPT's exceptions carry a call stack; the log gets the message line only.
@@ -518,6 +581,7 @@ UpdateReport GmclFilter::process(const TPose2D& odom, const RangeScan& scan, boo
     report.updated = false;
   }
   report.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  report.cpu_seconds += threadCpuSeconds() - c0;
   return report;
 }
 

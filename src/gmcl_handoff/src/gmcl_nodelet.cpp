@@ -225,11 +225,14 @@ class GmclNodelet : public nodelet::Nodelet {
       map_to_odom_ = mrpt::ros1bridge::toROS_tfTransform(e.pose) * mrpt::ros1bridge::toROS_tfTransform(odom).inverse();
       have_map_to_odom_ = true;
       publishEstimate(msg->header.stamp, rep);
-      if (monitor_->onEstimate(scan.stamp, e.cov, e.match_score)) {
+      if (rep.reseeded)
+        NODELET_INFO("gmcl: the particles sat at a place the scans ruled out; redrawn at the one left (%.2f, %.2f, %.2f)",
+                     e.pose.x, e.pose.y, e.pose.phi);
+      if (monitor_->onEstimate(scan.stamp, e.cov, e.match_score, e.places)) {
         handoff_pub_.publish(poseMsg(msg->header.stamp));
         frozen_map_to_odom_ = map_to_odom_;  // until confirmed, GMCL's map -> odom is the handed-off one
-        NODELET_INFO("gmcl: converged at (%.2f, %.2f, %.2f); pose handed to the graph localizer", e.pose.x, e.pose.y,
-                     e.pose.phi);
+        NODELET_INFO("gmcl: converged at (%.2f, %.2f, %.2f), one place left (%d told apart by the scans); pose handed "
+                     "to the graph localizer", e.pose.x, e.pose.y, e.pose.phi, e.places.refuted);
       }
     }
     monitor_->onTime(scan.stamp);

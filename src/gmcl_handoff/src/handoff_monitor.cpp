@@ -1,5 +1,7 @@
 #include "gmcl_handoff/handoff_monitor.h"
 
+#include <cstdio>
+
 namespace gmcl_handoff {
 
 void HandoffMonitor::onFilterReset() {
@@ -11,13 +13,17 @@ void HandoffMonitor::onFilterReset() {
   retry_after_ = -1e300;
 }
 
-bool HandoffMonitor::onEstimate(double now, const mrpt::math::CMatrixDouble33& cov, double match_score) {
+bool HandoffMonitor::onEstimate(double now, const mrpt::math::CMatrixDouble33& cov, double match_score,
+                                const PlaceSummary& places) {
   ++updates_;
+  places_ = places;
+  match_score_ = match_score;
   const double t = config_.cov_threshold;
   converged_ = cov(0, 0) < t && cov(1, 1) < t && cov(2, 2) < t;
   if (!config_.enabled || phase_ != Phase::kLocalizing) return false;
   if (!armed_ || !converged_ || updates_ < config_.min_updates || now < retry_after_) return false;
   if (match_score < config_.min_match_score) return false;
+  if (places.tracked && !(places.count == 1 && places.at_best)) return false;  // another place still explains the scans
   phase_ = Phase::kAwaitingConfirmation;
   peer_aligning_ = false;
   sent_time_ = now;
@@ -88,6 +94,16 @@ std::string HandoffMonitor::describe() const {
   if (peer_publishing_tf_) return "localizing; the graph localizer publishes map -> odom";
   if (!config_.enabled) return "localizing (hand-off disabled)";
   if (converged_ && sent_in_episode_) return "converged; hand-off unconfirmed, retrying";
+  if (armed_ && places_.tracked && places_.count > 1) {
+    char m[160];
+    std::snprintf(m, sizeof m, "localizing: %zu places still explain the scans (the best leads by %.1f in log-likelihood)",
+                  places_.count, places_.log_ratio);
+    return m;
+  }
+  if (armed_ && places_.tracked && places_.count == 1 && !places_.at_best)
+    return "localizing: one place is left, the particles are not at it yet";
+  if (converged_ && armed_ && match_score_ < config_.min_match_score)
+    return "converged; waiting for the map to explain more of the scan";
   if (converged_) return "converged";
   return armed_ ? "localizing: waiting for the covariance to fall below the hand-off threshold" : "localizing";
 }

@@ -205,4 +205,86 @@ OccupancyMap syntheticOffice(int cells, double resolution, double room, uint64_t
   return m;
 }
 
+MirrorFloor mirrorFloor(int offices, double res) {
+  const double wall = 0.2, core = 3.0, office = 4.0, depth = 3.5, corridor = 1.0, door = 1.0;
+  const double alcove_depth = 1.5, alcove_y0 = -0.9, alcove_y1 = 0.5;
+  MirrorFloor f;
+  f.corridor_half_width = corridor;
+  f.wing_end = core + office * offices;
+  const double half_y = corridor + wall + depth + wall;            // outer face of the long walls
+  const double half_x = f.wing_end + alcove_depth + wall + 0.5;    // room for the alcove, same both sides
+  const int nx = static_cast<int>(std::lround(2.0 * (half_x + 0.5) / res));
+  const int ny = static_cast<int>(std::lround(2.0 * (half_y + 0.5) / res));
+  OccupancyMap m(nx, ny, res, -nx * res / 2, -ny * res / 2, bim_map_server::kUnknown);
+  auto fill = [&](double x0, double y0, double x1, double y1, int8_t v) {
+    for (int y = 0; y < ny; ++y)
+      for (int x = 0; x < nx; ++x) {
+        double wx, wy;
+        m.cellCenter(x, y, &wx, &wy);
+        if (wx > x0 && wx < x1 && wy > y0 && wy < y1) m.at(x, y) = v;
+      }
+  };
+  const double end = f.wing_end;
+  // The building's shell (walls between everything), then its rooms carved out.
+  fill(-end - wall, -half_y, end + wall, half_y, bim_map_server::kOccupied);
+  fill(end, alcove_y0 - wall, end + alcove_depth + wall, alcove_y1 + wall, bim_map_server::kOccupied);
+  fill(-end, -corridor, end, corridor, bim_map_server::kFree);                // the corridor
+  fill(end - 0.01, alcove_y0, end + alcove_depth, alcove_y1, bim_map_server::kFree);  // the alcove (+x only)
+  for (const double side : {1.0, -1.0}) {
+    const double y0 = side > 0 ? corridor + wall : -corridor - wall - depth, y1 = y0 + depth;
+    // The stair core: one room each side of the corridor, its door in the middle.
+    fill(-core + wall / 2, y0, core - wall / 2, y1, bim_map_server::kFree);
+    for (const double wing : {1.0, -1.0})
+      for (int i = 0; i < offices; ++i) {
+        const double a = core + office * i + wall / 2, b = core + office * (i + 1) - wall / 2;
+        const double x0 = wing > 0 ? a : -b, x1 = wing > 0 ? b : -a;
+        fill(x0, y0, x1, y1, bim_map_server::kFree);
+        // The door onto the corridor, in the middle of the office's corridor wall.
+        const double xc = 0.5 * (x0 + x1);
+        fill(xc - door / 2, side > 0 ? corridor - 0.01 : -corridor - wall, xc + door / 2,
+             side > 0 ? corridor + wall : -corridor + 0.01, bim_map_server::kFree);
+      }
+    fill(-door / 2, side > 0 ? corridor - 0.01 : -corridor - wall, door / 2, side > 0 ? corridor + wall : -corridor + 0.01,
+         bim_map_server::kFree);
+  }
+  f.map = m;
+  f.feature = {end, alcove_y0, end + alcove_depth, alcove_y1};
+  f.mirror = {-end - alcove_depth, -alcove_y1, -end, -alcove_y0};
+  return f;
+}
+
+MirrorRun mirrorRun(const MirrorFloor& floor, uint64_t seed, const SimulationOptions& base) {
+  std::mt19937_64 rng(seed);
+  MirrorRun out;
+  out.plus_wing = seed % 2 == 1;
+  const double x0 = std::uniform_real_distribution<double>(3.5, 5.0)(rng);
+  const double y = std::uniform_real_distribution<double>(-0.4, 0.4)(rng) * floor.corridor_half_width;
+  const double x1 = floor.wing_end - 1.2;
+  std::vector<Pose2D> path;
+  for (double x = x0; x <= x1 + 1e-9; x += 0.1)
+    path.push_back(out.plus_wing ? Pose2D{x, y, 0.0} : Pose2D{-x, -y, M_PI});
+  SimulationOptions o = base;
+  o.seed = seed;
+  o.odometry.seed = seed;
+  o.start_index = 0;
+  o.kidnap_time = -1.0;
+  o.duration = (x1 - x0) / o.speed;
+  out.run = simulate(floor.map, path, o);
+  out.seen.assign(out.run.steps.size(), false);
+  const auto& spec = out.run.laser;
+  for (size_t k = 0; k < out.run.steps.size(); ++k) {
+    const Step& s = out.run.steps[k];
+    const Pose2D laser = compose(s.truth, out.run.laser_mount);
+    for (size_t b = 0; b < s.ranges.size() && !out.seen[k]; ++b) {
+      const double r = s.ranges[b];
+      if (!std::isfinite(r)) continue;
+      const double a = laser.yaw + spec.angle(static_cast<int>(b));
+      const double ex = laser.x + r * std::cos(a), ey = laser.y + r * std::sin(a);
+      out.seen[k] = out.plus_wing ? ex > floor.wing_end + 0.05 && floor.feature.contains(ex, ey, 0.05)
+                                  : std::abs(ex + floor.wing_end) < 0.1 && floor.mirror.contains(ex, ey);
+    }
+  }
+  return out;
+}
+
 }  // namespace gmcl_handoff::sim

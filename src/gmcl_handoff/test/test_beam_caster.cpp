@@ -39,6 +39,35 @@ TEST(BeamCaster, AgreesWithTheExactRayCasterWithinACell) {
   EXPECT_GT(hits, rays / 4);
 }
 
+TEST(BeamCaster, ManyBeamsFromOneOriginAreTheSameAsOneAtATime) {
+  const auto map = bim_map_server::loadMap(test::ogmEmptyYaml());
+  const ogm2pgbm::RayCaster exact(map);
+  const BeamCaster fast(map);
+  std::mt19937 rng(5);
+  std::uniform_int_distribution<int> cx(0, map.width - 1), cy(0, map.height - 1);
+  std::uniform_real_distribution<double> angle(-M_PI, M_PI), reach(0.5, 12.0);
+  for (int origins = 0; origins < 200;) {
+    const int x = cx(rng), y = cy(rng);
+    if (!exact.isFree(x, y)) continue;
+    ++origins;
+    double wx, wy;
+    map.cellCenter(x, y, &wx, &wy);
+    const size_t n = 1 + origins % 13;  // whole groups of four and a rest
+    std::vector<double> dx(n), dy(n), r(n);
+    for (size_t i = 0; i < n; ++i) {
+      const double a = angle(rng);
+      dx[i] = std::cos(a), dy[i] = std::sin(a), r[i] = reach(rng);
+    }
+    std::vector<ogm2pgbm::RayResult> many(n);
+    fast.cast(wx, wy, dx.data(), dy.data(), r.data(), n, many.data());
+    for (size_t i = 0; i < n; ++i) {
+      const auto one = fast.cast(wx, wy, dx[i], dy[i], r[i]);
+      ASSERT_EQ(one.end, many[i].end);
+      ASSERT_EQ(one.range, many[i].range);
+    }
+  }
+}
+
 TEST(BeamCaster, ReportsWallsUnknownSpaceAndTheMapEdge) {
   const auto room = test::rectangularRoom(4.0, 3.0, 0.05);  // walls 0.2 m thick, unknown beyond
   const BeamCaster c(room);

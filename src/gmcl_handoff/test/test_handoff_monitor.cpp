@@ -3,6 +3,8 @@
 
 #include "gmcl_handoff/handoff_monitor.h"
 
+#include <limits>
+
 namespace gmcl_handoff {
 namespace {
 
@@ -89,6 +91,31 @@ TEST(HandoffMonitor, WaitsUntilTheMapExplainsEnoughOfTheScan) {
   const double gate = config().min_match_score;
   EXPECT_FALSE(m.onEstimate(t += 0.2, cov(0.01), gate - 0.05));  // converged, but in a look-alike room
   EXPECT_TRUE(m.onEstimate(t += 0.2, cov(0.01), gate + 0.05));
+}
+
+TEST(HandoffMonitor, WaitsUntilOnePlaceIsLeftAndTheEstimateIsAtIt) {
+  HandoffMonitor m = spreadMonitor(config());
+  double t = 0;
+  converge(m, &t);
+  PlaceSummary places;
+  places.tracked = true;
+  places.count = 2;  // the mirror-image wing still explains the scans: a small covariance is no answer
+  places.at_best = true;
+  places.log_ratio = 3.0;
+  EXPECT_FALSE(m.onEstimate(t += 0.2, cov(0.01), 1.0, places));
+  EXPECT_NE(m.describe().find("2 places still explain the scans"), std::string::npos) << m.describe();
+  places.count = 1;
+  places.at_best = false;  // one left, but the particles sit elsewhere
+  places.log_ratio = std::numeric_limits<double>::infinity();
+  EXPECT_FALSE(m.onEstimate(t += 0.2, cov(0.01), 1.0, places));
+  places.at_best = true;
+  EXPECT_TRUE(m.onEstimate(t += 0.2, cov(0.01), 1.0, places));
+  // Untracked (place_tracking false): the covariance decides, as before.
+  HandoffMonitor u = spreadMonitor(config());
+  converge(u, &t);
+  places.tracked = false;
+  places.count = 5;
+  EXPECT_TRUE(u.onEstimate(t += 0.2, cov(0.01), 1.0, places));
 }
 
 TEST(HandoffMonitor, GoesDormantOnTrackingAndStopsPublishingTf) {

@@ -24,8 +24,33 @@ class BeamCaster {
   ogm2pgbm::RayResult cast(double x, double y, double angle, double max_range) const {
     return cast(x, y, std::cos(angle), std::sin(angle), max_range);
   }
-  // The same along the unit direction (dx, dy).
-  ogm2pgbm::RayResult cast(double x, double y, double dx, double dy, double max_range) const;
+  // The same along the unit direction (dx, dy). Inline: the beam model calls it for every beam of every
+  // particle.
+  ogm2pgbm::RayResult cast(double x, double y, double dx, double dy, double max_range) const {
+    using ogm2pgbm::RayEnd;
+    const double gx = (x - origin_x_) / resolution_, gy = (y - origin_y_) / resolution_;
+    const double reach = max_range / resolution_;
+    // A point lies within 0.71 cells of its cell's centre and so does the nearest non-free cell's area:
+    // a step of (distance - 1.42) cells cannot cross it; near walls, half-cell steps.
+    const float* dist = free_distance_.data();
+    const double w = width_, h = height_;
+    double t = 0.0;
+    while (t < reach) {
+      const double px = gx + t * dx, py = gy + t * dy;
+      if (!(px >= 0.0 && py >= 0.0 && px < w && py < h)) return {t * resolution_, RayEnd::kLeftMap};
+      const size_t i = static_cast<size_t>(static_cast<int>(py)) * width_ + static_cast<int>(px);  // px, py >= 0
+      const float d = dist[i];
+      if (d <= 0.0f) return {t * resolution_, occupied_[i] ? RayEnd::kHit : RayEnd::kUnknown};
+      t += d > 1.92f ? d - 1.42f : 0.5f;
+    }
+    return {max_range, RayEnd::kMaxRange};
+  }
+
+  // `n` beams from one origin (x, y) along the unit directions (dx[i], dy[i]), each up to max_range[i], into
+  // out[i]: the same results as one cast each, traced four at a time (each step waits for its distance
+  // lookup; four independent beams keep the processor busy meanwhile).
+  void cast(double x, double y, const double* dx, const double* dy, const double* max_range, size_t n,
+            ogm2pgbm::RayResult* out) const;
 
  private:
   int width_ = 0, height_ = 0;

@@ -29,6 +29,22 @@ struct EnergyMapConfig {
   int threads = 0;             // energy_threads: build threads, 0 = all cores
 };
 
+// The distinct places that still explain the scans (place_tracker.h): the hand-off waits until one is left.
+struct PlaceConfig {
+  bool enabled = true;          // place_tracking: track the places; false: the hand-off gate is the covariance's alone
+  double log_ratio = 15.0;      // place_log_ratio: a place whose summed (tempered) scan log-likelihood trails the
+                                // best place's by more than this is told apart and dropped (the scans are e^15
+                                // times likelier at the best place; two places that see the same walls part by
+                                // 0.4-3.5 over 40 updates at 30 beams: the fits' noise). Scales with laser_max_beams.
+  double separation_xy = 1.0;   // place_separation_xy [m]: poses closer than this in position ...
+  double separation_yaw = 0.5;  // place_separation_yaw [rad]: ... and heading are one place
+  int max_places = 16;          // place_max: places tracked at most (the best by evidence)
+  int candidates = 16;          // place_candidates: new modes of the particle set fitted per update (8x as
+                                // many at the first update after a spread, when every place is new)
+  int history = 25;             // place_history: a place found later is judged on the scans of this many
+                                // updates before (along the best place's fitted path), level with the best before
+};
+
 // The live hand-off to the graph localizer (see handoff_monitor.h for the protocol).
 struct HandoffConfig {
   bool enabled = true;            // handoff: hand the converged pose to the graph localizer and go dormant
@@ -113,6 +129,7 @@ struct GmclConfig {
   double wake_local_std_xy = 0.5;     // wake_local_std_xy [m]
   double wake_local_std_yaw = 0.3;    // wake_local_std_yaw [rad]
 
+  PlaceConfig places;             // place_* (see PlaceConfig)
   HandoffConfig handoff;          // handoff_* (see HandoffConfig)
 
   uint32_t seed = 0;              // seed: random seed of MRPT's and our generators; 0 = from the clock

@@ -9,6 +9,7 @@
 #include <mrpt/obs/CActionRobotMovement2D.h>
 #include <mrpt/obs/CObservation2DRangeScan.h>
 
+#include <deque>
 #include <memory>
 #include <random>
 #include <string>
@@ -19,6 +20,7 @@
 #include "gmcl_handoff/energy_map.h"
 #include "gmcl_handoff/gmcl_config.h"
 #include "gmcl_handoff/intelligent_filter.h"
+#include "gmcl_handoff/place_tracker.h"
 #include "gmcl_handoff/random_injection.h"
 #include "gmcl_handoff/range_scan.h"
 
@@ -42,6 +44,7 @@ struct GmclEstimate {
   double match_score = 0.0;           // share of the used beams whose range agrees with the map at `pose`
   double consistency = 0.0;           // share of the used beams the map does not contradict at `pose`: not
                                       // reaching beyond a wall (unmapped furniture only shortens returns)
+  PlaceSummary places;                // the places that still explain the scans, and whether `pose` is the best
 };
 
 // What one call of process() did.
@@ -54,9 +57,13 @@ struct UpdateReport {
   double injection_probability = 0.0;  // max(0, 1 - w_fast / w_slow) after this scan
   double log_mean_likelihood = 0.0;    // log of the weighted mean (tempered) scan likelihood
   size_t intelligent_moves = 0; // particles moved by the intelligent filter
-  size_t likelihood_evaluations = 0;
+  size_t likelihood_evaluations = 0;  // of the particles (motion samples, injection, intelligent moves)
+  size_t place_evaluations = 0;       // of the place tracker's fits
+  bool reseeded = false;        // the particles sat at a place the scans ruled out: redrawn at the one left
   double scan_energy = 0.0;
   double seconds = 0.0;         // wall time of the step
+  double cpu_seconds = 0.0;     // CPU time of the calling thread in the step, less an energy map build's
+  double energy_seconds = 0.0;  // wall time of the energy map build this scan needed (0: the map was there)
 };
 
 // Global localization and tracking with GMCL's self-adaptive particle filter on one occupancy grid.
@@ -104,25 +111,42 @@ class GmclFilter {
   std::vector<double> particleLogWeights() const;
   // The SER of the last scan that needed one, and the energy map it indexes (null before the first scan).
   const SimilarEnergyRegion& lastSer() const { return last_ser_; }
+  // The places that still explain the scans since the last (re)initialization (best first).
+  const PlaceTracker& places() const { return places_; }
   const EnergyMap* energyMap() const { return energy_.get(); }
   const GmclConfig& config() const { return config_; }
   bool isFree(double x, double y) const;
 
  private:
-  void ensureEnergyMap(const RangeScan& scan, const RangeLimits& limits);
+  void ensureEnergyMap(const RangeScan& scan, const RangeLimits& limits, UpdateReport* report);
   const SimilarEnergyRegion& serFor(const RangeScan& scan, const RangeLimits& limits, UpdateReport* report);
   // n base_link poses from the SER (use_ser) or uniform over the free cells; empty without free space.
   std::vector<mrpt::math::TPose2D> drawGlobalPoses(size_t n, const RangeScan& scan, const RangeLimits& limits,
                                                    UpdateReport* report);
   bool spread(const RangeScan& scan, const RangeLimits& limits, UpdateReport* report);
-  double logLikelihood(const mrpt::obs::CObservation& obs, const mrpt::math::TPose2D& pose,
-                       UpdateReport* report) const;
-  // The beam model (LaserModel::kBeam) on the current scan's beams (prepareBeams), not yet tempered.
-  void prepareBeams(const mrpt::obs::CObservation2DRangeScan& obs);
-  double beamLogLikelihood(const mrpt::math::TPose2D& pose) const;
-  void step(const mrpt::math::TPose2D& delta, const mrpt::obs::CObservation& obs, const RangeScan& scan,
-            const RangeLimits& limits, UpdateReport* report);
+  // A scan made ready for the likelihood: MRPT's observation (likelihood field) and the beam model's beams
+  // with the parts of their likelihood that do not depend on the pose.
+  struct Beam2D {
+    double cos_a, sin_a;  // direction in base_link
+    double range;
+    double p_short, log_short;  // z_rand / r_max + the short-reading part at this range, and its log
+  };
+  struct PreparedScan {
+    mrpt::obs::CObservation2DRangeScan::Ptr obs;
+    std::vector<Beam2D> beams;
+    double p_rand = 0.0, log_rand = 0.0;  // z_rand / r_max and its log
+    mrpt::math::TPose2D mount;            // the laser's position in base_link (its yaw is folded into the angles)
+    double range_max = 10.0;
+  };
+  PreparedScan prepare(const mrpt::obs::CObservation2DRangeScan::Ptr& obs) const;
+  // The tempered log-likelihood of `scan` at `pose` under the configured laser model.
+  double logLikelihood(const PreparedScan& scan, const mrpt::math::TPose2D& pose, UpdateReport* report) const;
+  // The beam model (LaserModel::kBeam), not yet tempered.
+  double beamLogLikelihood(const PreparedScan& scan, const mrpt::math::TPose2D& pose) const;
+  void step(const mrpt::math::TPose2D& delta, const RangeScan& scan, const RangeLimits& limits, UpdateReport* report);
   void updateEstimate(const RangeScan& scan, const RangeLimits& limits);
+  // After an update: when one place is left and the particles are not at it, redraws them around it.
+  bool followPlaces(UpdateReport* report);
   mrpt::obs::CActionRobotMovement2D::TMotionModelOptions motionOptions() const;
 
   GmclConfig config_;
@@ -135,6 +159,7 @@ class GmclFilter {
   std::unique_ptr<EnergyMap> energy_;
   RandomInjection injection_;
   IntelligentFilter intelligent_;
+  PlaceTracker places_;
   std::mt19937_64 rng_;
 
   State state_ = State::kUninitialized;
@@ -146,16 +171,8 @@ class GmclFilter {
   SimilarEnergyRegion last_ser_;
   double last_ser_stamp_ = -1.0;
   double last_scan_energy_ = 0.0;
-  // The current scan's returns for the beam model.
-  struct Beam2D {
-    double cos_a, sin_a;  // direction in base_link
-    double range;
-    double p_short, log_short;  // z_rand / r_max + the short-reading part at this range, and its log
-  };
-  std::vector<Beam2D> beams_;
-  double p_rand_ = 0.0, log_rand_ = 0.0;  // z_rand / r_max and its log
-  mrpt::math::TPose2D mount_;  // the laser's position in base_link (its yaw is folded into the angles)
-  double beam_range_max_ = 10.0;
+  PreparedScan current_;                   // the scan of this update
+  std::deque<PreparedScan> past_scans_;    // the scans of the last place_history updates, newest first
 };
 
 }  // namespace gmcl_handoff

@@ -8,6 +8,7 @@
 #include <string>
 
 #include "gmcl_handoff/gmcl_config.h"
+#include "gmcl_handoff/place_tracker.h"
 
 namespace gmcl_handoff {
 
@@ -17,9 +18,12 @@ enum class LocalizerState : uint8_t { kIdle = 0, kInitializing = 1, kTracking = 
 // Protocol, per episode (an episode starts with every (re)initialization of the filter):
 //  1. Armed by the (re)initialization that spread the particles; once the filter has run min_updates
 //     updates since, and cov[0], cov[7] and cov[35] all lie below cov_threshold and the map explains at
-//     least min_match_score of the beams at the estimate, the estimate is handed off (handoff/pose) and
-//     the monitor awaits confirmation. (A distinctive first view can collapse the spread in one update,
-//     so arming does not wait for a large covariance to be seen, unlike the original offline script.)
+//     least min_match_score of the beams at the estimate, and (with place tracking) one place is left of
+//     those that explained the scans since the (re)initialization and the estimate lies at it, the
+//     estimate is handed off (handoff/pose) and the monitor awaits confirmation. A small covariance alone
+//     is no evidence that a look-alike place (the mirror-image wing) is ruled out: the particles may just
+//     have left it. (A distinctive first view can collapse the spread in one update, so arming does not
+//     wait for a large covariance to be seen, unlike the original offline script.)
 //  2. The graph localizer reporting TRACKING after a hand-off confirms it: GMCL goes dormant (no scans,
 //     no map -> odom). No confirmation within `timeout`: GMCL keeps localizing and hands off again once
 //     `retry_interval` has passed (a late TRACKING still confirms).
@@ -43,9 +47,11 @@ class HandoffMonitor {
   // Leaves the dormant phase if GMCL was dormant (e.g. global_localization called by a user).
   void onFilterReset();
 
-  // After each filter update at `now` [s] with the particle covariance (x, y, yaw) and the estimate's
-  // match score. True when this estimate is to be handed off now.
-  bool onEstimate(double now, const mrpt::math::CMatrixDouble33& cov, double match_score = 1.0);
+  // After each filter update at `now` [s] with the particle covariance (x, y, yaw), the estimate's match
+  // score and what the place tracker says (untracked: the covariance alone decides). True when this
+  // estimate is to be handed off now.
+  bool onEstimate(double now, const mrpt::math::CMatrixDouble33& cov, double match_score = 1.0,
+                  const PlaceSummary& places = {});
 
   // The clock advanced (each scan): expires an unconfirmed hand-off.
   void onTime(double now);
@@ -61,6 +67,8 @@ class HandoffMonitor {
   bool converged() const { return converged_; }
   int handoffsSent() const { return sent_total_; }
   int timeouts() const { return timeouts_; }
+  // The place tracker's verdict at the last estimate.
+  const PlaceSummary& places() const { return places_; }
 
   // GMCL's own status for gmcl/status, and a line saying what it waits for.
   LocalizerState ownState(bool filter_running) const;
@@ -82,6 +90,8 @@ class HandoffMonitor {
   bool woken_ = false;          // awake because the graph localizer reported LOST (not yet handed off again)
   int sent_total_ = 0;
   int timeouts_ = 0;
+  PlaceSummary places_;
+  double match_score_ = 0.0;
 };
 
 }  // namespace gmcl_handoff

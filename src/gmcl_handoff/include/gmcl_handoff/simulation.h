@@ -65,4 +65,37 @@ RangeScan toRangeScan(const Run& run, const Step& step);
 // grid with doors: a large synthetic building for the benchmark.
 bim_map_server::OccupancyMap syntheticOffice(int cells, double resolution, double room, uint64_t seed);
 
+// A mirror-symmetric office floor: a corridor along x through a stair core at the origin, a wing of
+// identical offices (doors onto the corridor) on either side; each wing is mirror-symmetric about the
+// corridor and the floor about the core, so the floor turned by 180 degrees about the origin is the same
+// floor: a robot in one wing sees exactly what it would see at the turned pose in the other. One
+// asymmetric feature: an alcove in the far end wall of the +x wing's corridor. Every edge lies on a cell
+// boundary and the origin on a cell corner, so the grid itself is symmetric.
+struct MirrorFloor {
+  struct Box {
+    double x0 = 0, y0 = 0, x1 = 0, y1 = 0;
+    bool contains(double x, double y, double margin = 0.0) const {
+      return x >= x0 - margin && x <= x1 + margin && y >= y0 - margin && y <= y1 + margin;
+    }
+  };
+  bim_map_server::OccupancyMap map;
+  double wing_end = 0.0;  // x of the corridor's end walls (+-), the alcove lies beyond +wing_end
+  double corridor_half_width = 1.0;
+  Box feature;            // the alcove's free space (+x wing)
+  Box mirror;             // where its image would be in the -x wing (its end wall there is plain)
+};
+MirrorFloor mirrorFloor(int offices_per_wing_side = 4, double resolution = 0.05);
+
+// A drive down the corridor of one wing of `floor`, from near the core to 1.2 m short of the far end
+// (odd seeds in the +x wing, the feature's; even seeds in the -x wing), the start and the lateral offset
+// drawn from the seed; the rest of the options from `base`.
+struct MirrorRun {
+  Run run;
+  bool plus_wing = true;
+  // Per step: some beam of the true scan ends in the alcove (+x wing) or on the plain end wall where its
+  // image would be (-x wing): from then on the scans can tell the wings apart.
+  std::vector<bool> seen;
+};
+MirrorRun mirrorRun(const MirrorFloor& floor, uint64_t seed, const SimulationOptions& base = {});
+
 }  // namespace gmcl_handoff::sim

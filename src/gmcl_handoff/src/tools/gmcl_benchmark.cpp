@@ -112,7 +112,7 @@ RunResult runOnce(const bim_map_server::OccupancyMap& map, const sim::Run& run, 
     if (!ok) since = std::numeric_limits<double>::infinity();
     const bool tight = e.cov(0, 0) < 0.05 && e.cov(1, 1) < 0.05 && e.cov(2, 2) < 0.05;
     (tight ? res.cpu_tracking : res.cpu_global).push_back(rep.seconds);
-    if (std::isnan(res.handoff_time) && monitor.onEstimate(s.t, e.cov, e.match_score)) {
+    if (std::isnan(res.handoff_time) && monitor.onEstimate(s.t, e.cov, e.match_score, e.places)) {
       res.handoff_time = s.t - t_start;
       res.handoff_wrong = err >= 0.5;
     }
@@ -132,6 +132,84 @@ RunResult runOnce(const bim_map_server::OccupancyMap& map, const sim::Run& run, 
   return res;
 }
 
+// The mirror-symmetric floor (sim::mirrorFloor): global localization from a drive down one wing, until the
+// first hand-off. Per variant: hand-offs made before the far end was in view (the scans could not tell the
+// wings apart yet), hand-offs in the true wing, and how long after seeing the far end they came.
+void mirrorBenchmark(int runs, uint64_t first_seed, bool verbose) {
+  const sim::MirrorFloor floor = sim::mirrorFloor();
+  struct Variant {
+    std::string name;
+    GmclConfig config;
+  };
+  GmclConfig gmcl;
+  gmcl.energy.threads = 1;
+  GmclConfig amcl = gmcl;
+  amcl.use_ser = amcl.use_optimal = amcl.use_intelligent = false;
+  std::vector<Variant> variants = {{"GMCL, place gate", gmcl}, {"AMCL-like, place gate", amcl}};
+  gmcl.places.enabled = amcl.places.enabled = false;
+  variants.push_back({"GMCL, covariance gate only", gmcl});
+  variants.push_back({"AMCL-like, covariance gate only", amcl});
+  std::printf("\n## Mirror-symmetric floor (%d x %d cells, wings of %.0f m, the alcove at +x), %d runs, first hand-off\n\n",
+              floor.map.width, floor.map.height, floor.wing_end, runs);
+  std::printf("| filter | hand-offs | before the far end was seen | in the true wing | wait after seeing it: median / max [s] | "
+              "hand-off after the start: median [s] | CPU / update [ms] |\n|---|---|---|---|---|---|---|\n");
+  for (const Variant& v : variants) {
+    int handed = 0, early = 0, right = 0;
+    std::vector<double> waits, times, cpu;
+    for (int r = static_cast<int>(first_seed); r < static_cast<int>(first_seed) + runs; ++r) {
+      const sim::MirrorRun m = sim::mirrorRun(floor, static_cast<uint64_t>(r));
+      double seen = std::numeric_limits<double>::infinity();
+      for (size_t k = 0; k < m.run.steps.size(); ++k)
+        if (m.seen[k]) {
+          seen = m.run.steps[k].t;
+          break;
+        }
+      GmclConfig c = v.config;
+      c.seed = static_cast<uint32_t>(r);
+      GmclFilter f(c);
+      f.setMap(floor.map);
+      f.requestGlobalLocalization();
+      gmcl_handoff::HandoffMonitor monitor(c.handoff);
+      const double t0 = m.run.steps.front().t;
+      for (const auto& s : m.run.steps) {
+        const auto rep = f.process({s.odom.x, s.odom.y, s.odom.yaw}, sim::toRangeScan(m.run, s));
+        if (!rep.updated) continue;
+        cpu.push_back(rep.cpu_seconds);
+        if (rep.spread) monitor.onFilterReset();
+        const auto& e = f.estimate();
+        const double err = std::hypot(e.pose.x - s.truth.x, e.pose.y - s.truth.y);
+        const bool handoff = monitor.onEstimate(s.t, e.cov, e.match_score, e.places);
+        if (verbose) {
+          std::printf("run %d t %6.2f%s err %6.2f cov %.3f %.3f %.3f N %5zu places %zu ratio %6.1f refuted %d%s%s |", r,
+                      s.t - t0, s.t >= seen ? "*" : " ", err, e.cov(0, 0), e.cov(1, 1), e.cov(2, 2), e.particles,
+                      e.places.count, e.places.log_ratio, e.places.refuted, e.places.at_best ? " at" : "   ",
+                      rep.reseeded ? " RESEEDED" : "");
+          for (size_t k = 0; k < std::min<size_t>(4, f.places().size()); ++k) {
+            const auto& p = f.places().places()[k];
+            std::printf(" (%.1f %.1f %.2f: %.1f, %.1f%s)", p.pose.x, p.pose.y, p.pose.phi, p.evidence,
+                        p.last_log_likelihood, p.in_particles ? "" : " lone");
+          }
+          std::printf("  %.0f ms (%zu + %zu evaluations)\n", rep.cpu_seconds * 1e3, rep.likelihood_evaluations,
+                      rep.place_evaluations);
+        }
+        if (handoff) {
+          ++handed;
+          early += s.t < seen;
+          right += err < 0.5;
+          waits.push_back(s.t - seen);
+          times.push_back(s.t - t0);
+          break;
+        }
+      }
+      std::fprintf(stderr, "mirror run %d %s: %s\n", r, v.name.c_str(),
+                   times.size() == static_cast<size_t>(handed) && handed ? "done" : "no hand-off yet");
+    }
+    std::printf("| %s | %d / %d | %d | %d | %.1f / %.1f | %.1f | %.1f |\n", v.name.c_str(), handed, runs, early, right,
+                percentile(waits, 0.5), percentile(waits, 1.0), percentile(times, 0.5), 1e3 * percentile(cpu, 0.5));
+    std::fflush(stdout);
+  }
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -139,7 +217,7 @@ int main(int argc, char** argv) {
   int runs = 10, cells = 2500, furniture = 0;
   double duration = 40.0;
   uint64_t seed = 1;
-  bool skip_energy = false, verbose = false;
+  bool skip_energy = false, verbose = false, mirror = false;
   std::string only;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
@@ -159,9 +237,10 @@ int main(int argc, char** argv) {
     else if (a == "--skip-energy") skip_energy = true;
     else if (a == "--verbose") verbose = true;
     else if (a == "--only") only = next();
+    else if (a == "--mirror") mirror = true;
     else {
       std::fprintf(stderr, "usage: gmcl_benchmark [--map MAP.yaml] [--runs N] [--duration S] [--cells C] [--seed S] "
-                           "[--furniture N] [--skip-energy] [--only gmcl|amcl] [--verbose]\n");
+                           "[--furniture N] [--skip-energy] [--only gmcl|amcl] [--mirror] [--verbose]\n");
       return 2;
     }
   }
@@ -171,6 +250,11 @@ int main(int argc, char** argv) {
   } catch (const std::exception& e) {
     std::fprintf(stderr, "gmcl_benchmark: %s\n", e.what());
     return 2;
+  }
+  if (mirror) {
+    std::printf("# GMCL benchmark: the mirror-symmetric floor\n");
+    mirrorBenchmark(runs, seed, verbose);
+    return 0;
   }
   std::printf("# GMCL benchmark: %s (%d x %d, %.4f m)\n", map_path.c_str(), map.width, map.height, map.resolution);
   if (!skip_energy) energyBenchmark(map, cells);

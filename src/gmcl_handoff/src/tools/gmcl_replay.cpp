@@ -57,7 +57,10 @@ struct RunResult {
   double handoff_time = -1.0;                 // s after the first scan; < 0: never
   double handoff_error = 0.0;                 // m
   int handoffs = 0;
-  double cpu_seconds = 0.0;
+  double cpu_seconds = 0.0;             // CPU of the filter steps (calling thread), energy map build excluded
+  std::vector<double> update_cpu;       // s per filter update (calling thread's CPU)
+  double energy_seconds = 0.0;          // the energy map build (wall)
+  std::vector<double> places;           // places that still explain the scans, per update
   double particles = 0.0;  // summed over updates
 };
 
@@ -91,8 +94,11 @@ RunResult run(const ogm2pgbm::RecordedRun& rec, const bim_map_server::OccupancyM
     scan.ranges = msg.ranges;
     scan.laser_pose = mount == rec.mounts.end() ? TPose2D() : toTPose(mount->second);
     const auto rep = filter.process(odom, scan);
-    out.cpu_seconds += rep.seconds;
+    out.cpu_seconds += rep.cpu_seconds;
+    out.energy_seconds += rep.energy_seconds;
     if (!rep.updated) continue;
+    out.update_cpu.push_back(rep.cpu_seconds);
+    out.places.push_back(static_cast<double>(filter.estimate().places.count));
     out.particles += filter.estimate().particles;
     if (rep.spread) monitor.onFilterReset();
     const auto& e = filter.estimate();
@@ -105,7 +111,7 @@ RunResult run(const ogm2pgbm::RecordedRun& rec, const bim_map_server::OccupancyM
     u.score = e.match_score;
     u.consistency = e.consistency;
     u.cov_xx = e.cov(0, 0), u.cov_yy = e.cov(1, 1), u.cov_aa = e.cov(2, 2);
-    u.handoff = monitor.onEstimate(t, e.cov, e.match_score);
+    u.handoff = monitor.onEstimate(t, e.cov, e.match_score, e.places);
     if (u.handoff && out.handoffs++ == 0) out.handoff_time = t - t0, out.handoff_error = et;
     out.history.push_back(u);
     monitor.onTime(t);
@@ -227,7 +233,7 @@ int main(int argc, char** argv) {
     }
     csv << "run,t,x,y,yaw,err_trans_m,err_rot_deg,match_score,consistency,cov_xx,cov_yy,cov_aa,handoff\n";
   }
-  std::vector<double> conv_times, handoff_times, rmse_t, rmse_r, cpu_per_update;
+  std::vector<double> conv_times, handoff_times, rmse_t, rmse_r, cpu_per_update, energy_build;
   int successes = 0, wrong_handoffs = 0;
   for (int k = 0; k < runs; ++k) {
     GmclConfig c = base;
@@ -240,7 +246,8 @@ int main(int argc, char** argv) {
         csv << k << ',' << u.t << ',' << u.pose.x << ',' << u.pose.y << ',' << u.pose.phi << ',' << u.err_trans << ','
             << u.err_rot * 180.0 / M_PI << ',' << u.score << ',' << u.consistency << ',' << u.cov_xx << ',' << u.cov_yy
             << ',' << u.cov_aa << ',' << u.handoff << '\n';
-    if (!r.history.empty()) cpu_per_update.push_back(r.cpu_seconds / r.history.size());
+    cpu_per_update.insert(cpu_per_update.end(), r.update_cpu.begin(), r.update_cpu.end());
+    if (r.energy_seconds > 0.0) energy_build.push_back(r.energy_seconds);
     const double tc = global ? convergenceTime(r) : 0.0;
     const bool ok = global ? (tc >= 0.0 && tc <= 0.95 * duration) : true;
     size_t from = 0;
@@ -267,7 +274,7 @@ int main(int argc, char** argv) {
     else
       std::printf("run %2d (seed %u): RMSE %.2f cm / %.2f deg, max %.2f m, %zu updates, %.1f ms CPU per update, "
                   "%.0f particles on average, %.1f s wall\n",
-                  k, c.seed, 100.0 * et, er, worst, r.history.size(), 1e3 * r.cpu_seconds / std::max<size_t>(1, r.history.size()),
+                  k, c.seed, 100.0 * et, er, worst, r.history.size(), 1e3 * percentile(r.update_cpu, 0.5),
                   r.particles / std::max<size_t>(1, r.history.size()), wall);
   }
   std::printf("summary: %d/%d %s", successes, runs, global ? "converged" : "runs");
@@ -278,7 +285,13 @@ int main(int argc, char** argv) {
                 wrong_handoffs, static_cast<int>(handoff_times.size()));
   if (!rmse_t.empty())
     std::printf(", RMSE median %.2f cm / %.2f deg", 100.0 * percentile(rmse_t, 0.5), percentile(rmse_r, 0.5));
-  if (!cpu_per_update.empty()) std::printf(", %.1f ms CPU per update", 1e3 * percentile(cpu_per_update, 0.5));
+  if (!cpu_per_update.empty()) {
+    double sum = 0.0;
+    for (double v : cpu_per_update) sum += v;
+    std::printf(", %.1f ms CPU per update (median of %zu updates; p90 %.1f, mean %.1f ms)", 1e3 * percentile(cpu_per_update, 0.5),
+                cpu_per_update.size(), 1e3 * percentile(cpu_per_update, 0.9), 1e3 * sum / cpu_per_update.size());
+  }
+  if (!energy_build.empty()) std::printf(", energy map %.2f s", percentile(energy_build, 0.5));
   std::printf("\n");
   return 0;
 }
