@@ -318,37 +318,42 @@ TEST(LaserModel, BeamModelPrefersTheTruePoseInAFurnishedWorldMoreOftenThanTheLik
       }
     return true;
   };
-  std::mt19937 rng(7);
   std::uniform_real_distribution<double> ux(world.origin_x, world.origin_x + world.width * world.resolution),
       uy(world.origin_y, world.origin_y + world.height * world.resolution), uyaw(-M_PI, M_PI);
-  GmclConfig beam, field;
-  beam.laser_model_type = LaserModel::kBeam;
-  field.laser_model_type = LaserModel::kLikelihoodField;
-  GmclFilter fb(beam), ff(field);
-  fb.setMap(map);
-  ff.setMap(map);
-  int poses = 0, best[2] = {0, 0};
-  while (poses < 40) {
-    const double x = ux(rng), y = uy(rng), yaw = uyaw(rng);
-    if (!clear(x, y)) continue;
-    ++poses;
-    const RangeScan scan = test::castScan(world_caster, x, y, yaw, spec);
-    GmclFilter* filters[2] = {&fb, &ff};
-    for (int k = 0; k < 2; ++k) {
-      const double at_truth = filters[k]->scanLogLikelihood(scan, TPose2D(x, y, yaw));
-      double elsewhere = -std::numeric_limits<double>::infinity();
-      for (double dx = -0.5; dx <= 0.51; dx += 0.1)
-        for (double dy = -0.5; dy <= 0.51; dy += 0.1)
-          for (double da : {-0.1, 0.0, 0.1}) {
-            if (std::hypot(dx, dy) < 0.15 && da == 0.0) continue;  // the truth's neighbourhood
-            elsewhere = std::max(elsewhere, filters[k]->scanLogLikelihood(scan, TPose2D(x + dx, y + dy, yaw + da)));
-          }
-      best[k] += at_truth > elsewhere;
+  // Both models on the same beams: the default 30 (AMCL's laser_max_beams) and 60.
+  for (const int beams : {30, 60}) {
+    GmclConfig beam, field;
+    beam.laser_model_type = LaserModel::kBeam;
+    field.laser_model_type = LaserModel::kLikelihoodField;
+    beam.laser_max_beams = field.laser_max_beams = beams;
+    GmclFilter fb(beam), ff(field);
+    fb.setMap(map);
+    ff.setMap(map);
+    std::mt19937 rng(7);
+    int poses = 0, best[2] = {0, 0};
+    while (poses < 40) {
+      const double x = ux(rng), y = uy(rng), yaw = uyaw(rng);
+      if (!clear(x, y)) continue;
+      ++poses;
+      const RangeScan scan = test::castScan(world_caster, x, y, yaw, spec);
+      GmclFilter* filters[2] = {&fb, &ff};
+      for (int k = 0; k < 2; ++k) {
+        const double at_truth = filters[k]->scanLogLikelihood(scan, TPose2D(x, y, yaw));
+        double elsewhere = -std::numeric_limits<double>::infinity();
+        for (double dx = -0.5; dx <= 0.51; dx += 0.1)
+          for (double dy = -0.5; dy <= 0.51; dy += 0.1)
+            for (double da : {-0.1, 0.0, 0.1}) {
+              if (std::hypot(dx, dy) < 0.15 && da == 0.0) continue;  // the truth's neighbourhood
+              elsewhere = std::max(elsewhere, filters[k]->scanLogLikelihood(scan, TPose2D(x + dx, y + dy, yaw + da)));
+            }
+        best[k] += at_truth > elsewhere;
+      }
     }
+    std::printf("%d beams: true pose best of a +-0.5 m, +-0.1 rad grid in %d poses: beam model %d, likelihood field %d\n",
+                beams, poses, best[0], best[1]);
+    // Fewer beams tell neighbouring poses apart less often, with either model.
+    EXPECT_GE(best[0], best[1] + poses / (beams >= 60 ? 5 : 8)) << beams << " beams";
   }
-  std::printf("true pose best of a +-0.5 m, +-0.1 rad grid in %d poses: beam model %d, likelihood field %d\n", poses,
-              best[0], best[1]);
-  EXPECT_GE(best[0], best[1] + poses / 5);
 }
 
 }  // namespace

@@ -68,12 +68,14 @@ struct GmclConfig {
                                   // the true pose go unsampled in a building with look-alike rooms.
   double kld_err = 0.01;          // kld_err: KLD bound on the error between true and estimated posterior
   double kld_z = 0.99;            // kld_z: upper standard-normal quantile of (1 - p), p = error probability
-  double kld_bin_xy = 0.25;       // kld_bin_xy [m]: KLD histogram cell in x and y (AMCL: fixed 0.5)
+  double kld_bin_xy = 0.5;        // kld_bin_xy [m]: KLD histogram cell in x and y (AMCL's fixed 0.5; 0.25 kept
+                                  // 1.6x the particles in tracking for the same error)
   double kld_bin_yaw = 10.0 * M_PI / 180.0;  // kld_bin_yaw [rad]: KLD histogram cell in yaw (AMCL: 10 deg)
 
   // --- Laser (MRPT likelihood field, lmLikelihoodField_Thrun, or the ray-cast beam model) ---
   LaserModel laser_model_type = LaserModel::kBeam;  // laser_model_type: "beam" or "likelihood_field"
-  int laser_max_beams = 60;       // laser_max_beams: evenly spaced beams used per scan in the likelihood
+  int laser_max_beams = 30;       // laser_max_beams: evenly spaced beams used per scan in the likelihood (AMCL's
+                                  // default; the cost of an update is proportional to it)
   double laser_min_range = -1.0;  // laser_min_range [m]: <= 0 uses the scan's range_min
   double laser_max_range = -1.0;  // laser_max_range [m]: <= 0 uses the scan's range_max (also the energy's r_max)
   double laser_z_hit = 0.95;      // laser_z_hit: weight of the hit (Gaussian) part
