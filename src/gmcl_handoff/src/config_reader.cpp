@@ -128,11 +128,13 @@ bool readGmclConfig(const ParameterSource& s, GmclConfig* c, const std::function
   get(s, "place_separation_yaw", &c->places.separation_yaw);
   get(s, "place_max", &c->places.max_places);
   get(s, "place_candidates", &c->places.candidates);
+  get(s, "place_history", &c->places.history);
   checkRange(error, "place_log_ratio", &c->places.log_ratio, d.places.log_ratio, 0.0, 1e6);
   checkRange(error, "place_separation_xy", &c->places.separation_xy, d.places.separation_xy, 1e-3, 100.0);
   checkRange(error, "place_separation_yaw", &c->places.separation_yaw, d.places.separation_yaw, 1e-3, 7.0);
   checkRange(error, "place_max", &c->places.max_places, d.places.max_places, 1, 10000);
   checkRange(error, "place_candidates", &c->places.candidates, d.places.candidates, 0, 10000);
+  checkRange(error, "place_history", &c->places.history, d.places.history, 0, 10000);
 
   get(s, "handoff", &c->handoff.enabled);
   get(s, "handoff_cov_threshold", &c->handoff.cov_threshold);

@@ -500,21 +500,30 @@ void GmclFilter::updateEstimate(const RangeScan& scan, const RangeLimits& limits
 
 bool GmclFilter::followPlaces(UpdateReport* report) {
   // One place is left and the particles are not at it: they converged at a place the scans ruled out
-  // (resampling dropped the right mode earlier), or they lost it and spread again. They are redrawn
-  // around the place that is left, as after an initial pose there. A filter that is still spread out while
-  // no place was told apart yet (the first updates of a global localization) converges by itself.
+  // (resampling dropped the right mode earlier), or they lost it after places were told apart. Half of them,
+  // the lowest weights, are redrawn around the place that is left and weighted by the scan, as recovery's
+  // injected particles are: where the scan agrees the filter follows, and the particles it has keep their
+  // say. A filter that is still spread out while no place was told apart yet (the first updates of a
+  // global localization) converges by itself.
   if (!config_.places.enabled || places_.size() != 1 || estimate_.places.at_best) return false;
   const double t = config_.handoff.cov_threshold;
   const bool converged = estimate_.cov(0, 0) < t && estimate_.cov(1, 1) < t && estimate_.cov(2, 2) < t;
   if (!converged && places_.refuted() == 0) return false;
+  auto& p = particles_->m_particles;
+  if (p.size() < 2) return false;
   mrpt::math::CMatrixDouble33 cov;
   cov.setZero();
   cov(0, 0) = cov(1, 1) = 0.25 * config_.places.separation_xy * 0.25 * config_.places.separation_xy;
   cov(2, 2) = 0.25 * config_.places.separation_yaw * 0.25 * config_.places.separation_yaw;
-  const auto poses = drawGaussian(places_.places().front().pose, cov, particles_->m_particles.size());
-  auto& p = particles_->m_particles;
-  p.resize(poses.size());
-  for (size_t i = 0; i < poses.size(); ++i) p[i].d = poses[i], p[i].log_w = logLikelihood(current_, poses[i], report);
+  const size_t n = p.size() / 2;
+  const auto poses = drawGaussian(places_.places().front().pose, cov, n);
+  std::vector<size_t> order(p.size());
+  std::iota(order.begin(), order.end(), 0);
+  std::partial_sort(order.begin(), order.begin() + poses.size(), order.end(),
+                    [&](size_t a, size_t b) { return p[a].log_w < p[b].log_w; });
+  for (size_t i = 0; i < poses.size(); ++i) p[order[i]].d = poses[i];
+  // All weighted by this scan alone (as after a resampling, every prior is the same).
+  for (auto& q : p) q.log_w = logLikelihood(current_, q.d, report);
   particles_->normalizeWeights();
   report->reseeded = true;
   return true;

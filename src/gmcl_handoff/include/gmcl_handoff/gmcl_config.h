@@ -35,7 +35,7 @@ struct PlaceConfig {
   double log_ratio = 15.0;      // place_log_ratio: a place whose summed (tempered) scan log-likelihood trails the
                                 // best place's by more than this is told apart and dropped (the scans are e^15
                                 // times likelier at the best place; two places that see the same walls part by
-                                // 0.4-3.5 over 40 updates at 30 beams: the fits' noise). Scales with laser_max_beams.
+                                // 2-8.5 over 40 updates at 60 beams: the fits' noise). Scales with laser_max_beams.
   double separation_xy = 1.0;   // place_separation_xy [m]: poses closer than this in position ...
   double separation_yaw = 0.5;  // place_separation_yaw [rad]: ... and heading are one place
   int max_places = 16;          // place_max: places tracked at most (the best by evidence)
@@ -74,8 +74,10 @@ struct GmclConfig {
 
   // --- Laser (MRPT likelihood field, lmLikelihoodField_Thrun, or the ray-cast beam model) ---
   LaserModel laser_model_type = LaserModel::kBeam;  // laser_model_type: "beam" or "likelihood_field"
-  int laser_max_beams = 30;       // laser_max_beams: evenly spaced beams used per scan in the likelihood (AMCL's
-                                  // default; the cost of an update is proportional to it)
+  int laser_max_beams = 60;       // laser_max_beams: evenly spaced beams used per scan in the likelihood (AMCL's
+                                  // default is 30: on the bench's cluttered S3-1 that handed off a wrong pose in
+                                  // 8-10 of 10 global localizations against 2 of 10 with 60, and tracked S1 at
+                                  // 0.47 deg against 0.30; the cost of an update is proportional to it)
   double laser_min_range = -1.0;  // laser_min_range [m]: <= 0 uses the scan's range_min
   double laser_max_range = -1.0;  // laser_max_range [m]: <= 0 uses the scan's range_max (also the energy's r_max)
   double laser_z_hit = 0.95;      // laser_z_hit: weight of the hit (Gaussian) part
