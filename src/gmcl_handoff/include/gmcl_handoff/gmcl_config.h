@@ -29,6 +29,22 @@ struct EnergyMapConfig {
   int threads = 0;             // energy_threads: build threads, 0 = all cores
 };
 
+// The distinct places that still explain the scans (place_tracker.h): the hand-off waits until one is left.
+struct PlaceConfig {
+  bool enabled = true;          // place_tracking: track the places; false: the hand-off gate is the covariance's alone
+  double log_ratio = 15.0;      // place_log_ratio: a place whose summed (tempered) scan log-likelihood trails the
+                                // best place's by more than this is told apart and dropped (the scans are e^15
+                                // times likelier at the best place; two places that see the same walls part by
+                                // 2-8.5 over 40 updates at 60 beams: the fits' noise). Scales with laser_max_beams.
+  double separation_xy = 1.0;   // place_separation_xy [m]: poses closer than this in position ...
+  double separation_yaw = 0.5;  // place_separation_yaw [rad]: ... and heading are one place
+  int max_places = 16;          // place_max: places tracked at most (the best by evidence)
+  int candidates = 16;          // place_candidates: new modes of the particle set fitted per update (8x as
+                                // many at the first update after a spread, when every place is new)
+  int history = 25;             // place_history: a place found later is judged on the scans of this many
+                                // updates before (along the best place's fitted path), level with the best before
+};
+
 // The live hand-off to the graph localizer (see handoff_monitor.h for the protocol).
 struct HandoffConfig {
   bool enabled = true;            // handoff: hand the converged pose to the graph localizer and go dormant
@@ -52,12 +68,16 @@ struct GmclConfig {
                                   // the true pose go unsampled in a building with look-alike rooms.
   double kld_err = 0.01;          // kld_err: KLD bound on the error between true and estimated posterior
   double kld_z = 0.99;            // kld_z: upper standard-normal quantile of (1 - p), p = error probability
-  double kld_bin_xy = 0.25;       // kld_bin_xy [m]: KLD histogram cell in x and y (AMCL: fixed 0.5)
+  double kld_bin_xy = 0.5;        // kld_bin_xy [m]: KLD histogram cell in x and y (AMCL's fixed 0.5; 0.25 kept
+                                  // 1.6x the particles in tracking for the same error)
   double kld_bin_yaw = 10.0 * M_PI / 180.0;  // kld_bin_yaw [rad]: KLD histogram cell in yaw (AMCL: 10 deg)
 
   // --- Laser (MRPT likelihood field, lmLikelihoodField_Thrun, or the ray-cast beam model) ---
   LaserModel laser_model_type = LaserModel::kBeam;  // laser_model_type: "beam" or "likelihood_field"
-  int laser_max_beams = 60;       // laser_max_beams: evenly spaced beams used per scan in the likelihood
+  int laser_max_beams = 60;       // laser_max_beams: evenly spaced beams used per scan in the likelihood (AMCL's
+                                  // default is 30: on the bench's cluttered S3-1 that handed off a wrong pose in
+                                  // 8-10 of 10 global localizations against 2 of 10 with 60, and tracked S1 at
+                                  // 0.47 deg against 0.30; the cost of an update is proportional to it)
   double laser_min_range = -1.0;  // laser_min_range [m]: <= 0 uses the scan's range_min
   double laser_max_range = -1.0;  // laser_max_range [m]: <= 0 uses the scan's range_max (also the energy's r_max)
   double laser_z_hit = 0.95;      // laser_z_hit: weight of the hit (Gaussian) part
@@ -113,6 +133,7 @@ struct GmclConfig {
   double wake_local_std_xy = 0.5;     // wake_local_std_xy [m]
   double wake_local_std_yaw = 0.3;    // wake_local_std_yaw [rad]
 
+  PlaceConfig places;             // place_* (see PlaceConfig)
   HandoffConfig handoff;          // handoff_* (see HandoffConfig)
 
   uint32_t seed = 0;              // seed: random seed of MRPT's and our generators; 0 = from the clock
