@@ -406,6 +406,12 @@ class GraphLocalizerNodelet : public nodelet::Nodelet {
     t.transform.translation.x = m.x;
     t.transform.translation.y = m.y;
     t.transform.rotation = yawQuaternion(m.yaw);
+    // Never a stamp already out there: at a hand-over GMCL may have published this scan's map -> odom before
+    // its status told us it stopped (map -> odom must go forward in time, one publisher per stamp).
+    try {
+      if (tf_buffer_->lookupTransform(map_frame_, odom_frame_, ros::Time(0)).header.stamp >= t.header.stamp) return;
+    } catch (const tf2::TransformException&) {
+    }
     tf_broadcaster_.sendTransform(t);
   }
 
