@@ -181,7 +181,7 @@ EnergyMap::EnergyMap(const bim_map_server::OccupancyMap& map, const EnergyMapCon
       sw.row_step = major > 0 ? 1 : -1;
       sw.slope = minor / std::abs(major);
       sw.step_len = 1.0 / std::abs(major);
-      uint8_t* out = &energy_by_dir[static_cast<size_t>(k) * n];
+      uint8_t* out = energy_by_dir.data() + static_cast<size_t>(k) * n;  // no element to bind when n is 0
       const Order& o = steep ? rows_order : cols_order;
       float* near = nearest[2 * g + (steep ? 0 : 1)].data();
       const double half = 0.5 * sw.step_len;

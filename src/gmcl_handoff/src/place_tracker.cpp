@@ -109,7 +109,9 @@ size_t PlaceTracker::update(const TPose2D& delta, const std::vector<TPose2D>& po
   std::vector<Mode> modes;
   std::unordered_map<int64_t, std::vector<size_t>> grid;  // cell -> modes whose seed lies in it
   const double cell = config_.separation_xy;
-  auto key = [](int64_t ix, int64_t iy) { return (ix << 32) ^ (iy & 0xffffffff); };
+  auto key = [](int64_t ix, int64_t iy) {  // shifted as unsigned: a negative cell index is no undefined shift
+    return static_cast<int64_t>((static_cast<uint64_t>(ix) << 32) ^ (static_cast<uint64_t>(iy) & 0xffffffffull));
+  };
   size_t candidates = 0;
   for (size_t i : order) {
     const TPose2D& p = poses[i];
