@@ -186,7 +186,9 @@ class FaultsTest(unittest.TestCase):
         # Bounds [s] after the fault's end, with their reasons in system_faults.test.in.
         cls.faults = [Fault("scan stream stops 5 s", scan_gap[0], scan_gap[1], g("~bound_scan_gap", 3.0)),
                       Fault("odom -> base_link tf missing 2 s", tf_gap[0], tf_gap[1], g("~bound_tf_gap", 1.0)),
-                      Fault("kidnapping", kidnap, kidnap, g("~bound_kidnap", 8.0)),
+                      # lost_timeout 2 s, GMCL's global localization until one place is left (its hand-off waits
+                      # until the scans told the places apart: 3-5 s) and the hand-off.
+                      Fault("kidnapping", kidnap, kidnap, g("~bound_kidnap", 12.0)),
                       Fault("map server restarted", t0 + g("~map_server_at", 60.0), None, g("~bound_map_server", 1.0),
                             "/map_server"),
                       Fault("graph localizer restarted", t0 + g("~graph_localizer_at", 80.0), None,
