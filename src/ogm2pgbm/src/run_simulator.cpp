@@ -255,11 +255,27 @@ std::vector<float> RunSimulator::simulateScan(const TimedTrajectory& trajectory,
   const int n = c.laser.num_beams;
   std::vector<Echo> echoes(n);
   if (dt > 0.0) {
-    // The mirror sweeps: every beam from where the laser is when it fires.
+    // The mirror sweeps: every beam from where the laser is when it fires. Over a sweep (under 25 ms) the
+    // robot's and the people's motion is interpolated between the sweep's first and last beam.
+    const double span = (n - 1) * dt;
+    const Pose2D b0 = truthAt(trajectory, t), b1 = truthAt(trajectory, t + span);
+    const std::vector<Disc> d0 = peopleAt(people, t), d1 = peopleAt(people, t + span);
+    const bool same_people = d0.size() == d1.size();
+    const double jump = trajectory.startTime() + c.kidnap.at;
+    const bool kidnapped_now = c.kidnap.enabled() && t < jump && t + span >= jump;  // then beam by beam
+    std::vector<Disc> discs = d0;
     for (int i = 0; i < n; ++i) {
-      const double ti = t + i * dt;
-      const Pose2D l = laserPose(truthAt(trajectory, ti));
-      echoes[i] = traceBeam(l, l.yaw + c.laser.angle(i), peopleAt(people, ti), effects);
+      const double f = n > 1 ? static_cast<double>(i) / (n - 1) : 0.0;
+      const Pose2D bi = kidnapped_now ? truthAt(trajectory, t + i * dt)
+                                      : Pose2D{b0.x + f * (b1.x - b0.x), b0.y + f * (b1.y - b0.y),
+                                               wrap(b0.yaw + f * wrap(b1.yaw - b0.yaw))};
+      const Pose2D l = laserPose(bi);
+      if (same_people)
+        for (size_t k = 0; k < discs.size(); ++k)
+          discs[k] = {d0[k].x + f * (d1[k].x - d0[k].x), d0[k].y + f * (d1[k].y - d0[k].y), d0[k].radius};
+      else
+        discs = peopleAt(people, t + i * dt);  // someone appears or leaves during the sweep
+      echoes[i] = traceBeam(l, l.yaw + c.laser.angle(i), discs, effects);
     }
   } else {
     const Pose2D l = laserPose(truthAt(trajectory, t));
