@@ -92,10 +92,14 @@ def usable_storeys(ifc: str, work_dir: str, log=print) -> list[Building]:
     return kept
 
 
-def all_buildings(work_dir: str, office_seeds: list[int], log=print, ifc_dir: str = SHARED_IFC) -> list[Building]:
+def all_buildings(work_dir: str, office_seeds: list[int], log=print, ifc_dir: str = SHARED_IFC,
+                  models: set[str] | None = None) -> list[Building]:
+    """Every building (`models`: only these bundled models are converted to find their storeys)."""
     out = []
     for ifc in bundled_models(ifc_dir):
         model = os.path.splitext(os.path.basename(ifc))[0]
+        if models is not None and model not in models:
+            continue
         out += usable_storeys(ifc, os.path.join(work_dir, "models", model), log)
     seeds = sorted({int(s) for s in office_seeds} | {int(n.split("-", 1)[1]) for n in TUNE if n.startswith("office-")})
     out += [Building(f"office-{s}", office_seed=s) for s in seeds]

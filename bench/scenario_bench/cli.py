@@ -344,8 +344,10 @@ def _main_buildings(a, names, registry, wanted, out, argv) -> int:
         except ValueError:
             log(f"bench/run: error: --buildings {n}: an office is office-SEED")
             return 2
+    asked = [n.strip() for n in (a.buildings or "all").split(",") if n.strip()]
+    models = None if "all" in asked else {n.split("/")[0] for n in asked}
     try:
-        buildings = select(all_buildings(work, seeds, log if not a.list_buildings else (lambda *_: None)),
+        buildings = select(all_buildings(work, seeds, log if not a.list_buildings else (lambda *_: None), models=models),
                            a.split, a.buildings)
     except BuildingError as e:
         log(f"bench/run: error: {e}")
