@@ -260,7 +260,8 @@ def plan_route(planner: GridPlanner, rooms: list[Room], cfg: RouteConfig, rng: n
         return float(np.sum(np.hypot(*np.diff(seg, axis=0).T))) if len(seg) > 1 else 0.0
     length = 0.0
     while (length < cfg.duration * cfg.max_speed + 1.0 or loops == 0) and loops < 200:
-        todo = [i for i in pools if i != start_room]
+        # A storey of one room (a single-room house, an attic): the tour drives between that room's goals.
+        todo = [i for i in pools if i != start_room] or [start_room]
         first = True
         while todo:
             here = sequence[-1]

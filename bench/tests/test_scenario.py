@@ -202,3 +202,17 @@ def test_people_walk_between_rooms_at_walking_speed_and_keep_clear_of_the_robot(
                      for rx, ry, _ in [scen.route.pose_at(t)]])
     assert gaps.min() >= 0.4
     assert np.mean(gaps < 0.5) <= 0.005
+
+
+def test_a_storey_of_one_room_gets_a_tour_inside_it(scen):
+    # A single-room house (IfcOpenHouse) or an attic: the tour drives between the room's own goals.
+    cfg = scenario_config(1)
+    big = max(scen.rooms, key=lambda r: r.area)
+    world = scen.worlds["S1"]
+    planner = GridPlanner(world.blocked | ~big.mask, world.grid.resolution, world.grid.origin,
+                          clearance=cfg.route.robot_radius + cfg.route.margin)
+    room = replace(big, index=0, faces=[])
+    tour = plan_route(planner, [room], replace(cfg.route, duration=30.0), stream_rng(cfg.seed, "route"))
+    assert tour.duration == pytest.approx(30.0, abs=0.02)
+    assert tour.length > 10.0, tour.length
+    assert tour.rooms_visited == [big.name]
