@@ -63,6 +63,12 @@ SUPP="$ROOT/scripts/sanitizers"
 export ASAN_OPTIONS="detect_leaks=1:halt_on_error=1:abort_on_error=0:detect_stack_use_after_return=1:strict_string_checks=1:check_initialization_order=1:suppressions=$SUPP/asan.supp"
 export LSAN_OPTIONS="suppressions=$SUPP/lsan.supp:print_suppressions=0"
 export UBSAN_OPTIONS="print_stacktrace=1:halt_on_error=1:suppressions=$SUPP/ubsan.supp"
+# Four long scenario runs of the graph localizer (thousands of scans through the same matching, window and
+# covariance code the shorter tests exercise) take 400 s under ASan, more than every other gtest together; they
+# run un-instrumented in `colcon test`. SANITIZE_ALL=1 runs them here too.
+SLOW="GraphLocalizer.ScanToScanEdgesHoldTheHeadingWhereClutterHidesTheWalls:GraphLocalizer.AlongACorridorWithPeriodicDoorsItFollowsOdometryAndKnowsIt"
+SLOW+=":GraphLocalizer.TracksASimulatedRunWithinTwoCentimetres:GraphLocalizer.IsDeterministicForTheSameInput"
+if [[ "${SANITIZE_ALL:-0}" != 1 ]]; then export GTEST_FILTER="-$SLOW"; fi
 status=0
 (cd "$OUT" && ctest -R "$pattern" -j"$(nproc)" --output-on-failure) || status=1
 printf '[sanitize] %s s\n' "$(( $(date +%s) - start ))"

@@ -11,10 +11,23 @@ source install/setup.bash
 # Keep ROS logs of test runs out of ~/.ros; rostest starts its own master on a free port per test.
 export ROS_HOME="${ROS_HOME:-$ROOT/log/ros_home}"
 mkdir -p "$ROS_HOME"
-printf '\033[1;34m[test]\033[0m colcon test\n'
 status=0
-colcon test --base-paths src --return-code-on-test-failure \
+# gmcl_handoff's tests (the system rostests: two thirds of the test time) run alongside the other packages'
+# tests and then the scenario bench's (bench/, not a colcon package), one process each: colcon would start
+# them only after graph_localizer's, on which gmcl_handoff depends. Every test paces itself by sim time or
+# replays in-process, so the shared cores change no result. Each invocation logs to its own folder.
+printf '\033[1;34m[test]\033[0m colcon test (gmcl_handoff in the background: build/gmcl_handoff.test.log)\n'
+colcon --log-base log/test_gmcl_handoff test --base-paths src --packages-select gmcl_handoff \
+  --return-code-on-test-failure --event-handlers console_cohesion+ "$@" >build/gmcl_handoff.test.log 2>&1 &
+gmcl_pid=$!
+colcon --log-base log/test_others test --base-paths src --packages-skip gmcl_handoff --return-code-on-test-failure \
   --event-handlers console_cohesion+ "$@" || status=$?
+printf '\033[1;34m[test]\033[0m bench tests\n'
+mkdir -p build/bench
+"$ROOT/bench/tests/run_tests.sh" --junitxml="$ROOT/build/bench/pytest-bench.xml" || status=$?
+printf '\033[1;34m[test]\033[0m waiting for the gmcl_handoff tests\n'
+wait "$gmcl_pid" || status=$?
+cat build/gmcl_handoff.test.log
 colcon test-result --test-result-base build --verbose || status=$?
 # Fuzzing (libFuzzer, 60 s per target from the committed seeds) and the gtests under ASan + UBSan, each in
 # its own build folder (build_fuzz/, build_asan/).
@@ -22,10 +35,6 @@ printf '\033[1;34m[test]\033[0m fuzzing\n'
 "$ROOT/scripts/fuzz.sh" 60 || status=$?
 printf '\033[1;34m[test]\033[0m sanitizers\n'
 "$ROOT/scripts/sanitize.sh" || status=$?
-# The scenario bench (bench/, not a colcon package): generator, simulator, metrics, one end-to-end run.
-printf '\033[1;34m[test]\033[0m bench tests\n'
-mkdir -p build/bench
-"$ROOT/bench/tests/run_tests.sh" --junitxml="$ROOT/build/bench/pytest-bench.xml" || status=$?
 if [ "$status" -ne 0 ]; then
   printf '\033[1;31m[test] FAILED\033[0m\n'
 else

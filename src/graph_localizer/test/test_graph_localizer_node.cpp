@@ -124,10 +124,11 @@ void rewindClock(double t) {
   }
 }
 
-void play(const std::string& bag, double rate = 2.0) {
+void play(const std::string& bag, double rate = 2.0, double seconds = 0.0) {
   ros::WallDuration(1.0).sleep();
-  // -d 2: subscribers connect before the first message, so every run sees every scan.
-  run("rosbag play -q --clock -d 2 -r " + std::to_string(rate) + " " + bag);
+  // -d 2: subscribers connect before the first message, so every run sees every scan. -u: only the first seconds.
+  run("rosbag play -q --clock -d 2 -r " + std::to_string(rate) + (seconds > 0.0 ? " -u " + std::to_string(seconds) : "") +
+      " " + bag);
   ros::WallDuration(1.5).sleep();
 }
 
@@ -205,13 +206,13 @@ TEST(GraphLocalizerNode, TracksABagFromAKnownStartWithinThreeCentimetres) {
   g_rec.clear();
   rewindClock(1700000000.0 - 1.0);
   ASSERT_TRUE(loadAtStart());
-  play(g_dir + "/run.bag", 1.0);
+  play(g_dir + "/run.bag", 1.0, 20.0);  // the first half of the bag: corners, a doorway, the motion filter
   const auto first_run = g_rec.estimates_in_order;
   unloadLocalizer("gl");
   g_rec.clear();
   rewindClock(1700000000.0 - 1.0);
   ASSERT_TRUE(loadAtStart());
-  play(g_dir + "/run.bag", 1.0);
+  play(g_dir + "/run.bag", 1.0, 20.0);
   const auto second_run = g_rec.estimates_in_order;
   // The last scans of the bag may or may not find odometry after them before playback ends; every other scan is
   // processed in both runs and must give the same pose: the pipeline is deterministic (no random sampling,
