@@ -144,9 +144,10 @@ def _storey_of(b: Building, out: str, log):
     return convert_ifc(b.ifc, os.path.join(out, "design"), b.storey, log=log)
 
 
-def run_building(a, storey, names, registry, wanted, out, log, building: str = "", argv=None) -> BuildingRun | None:
+def run_building(a, storey, names, registry, wanted, out, log, building: str = "", argv=None,
+                 errors: list | None = None) -> BuildingRun | None:
     """Worlds, sequences and every method's runs for one storey into `out` (its results.md, runs.csv, plots);
-    None when the storey cannot be used (the error is logged)."""
+    None when the storey cannot be used (the error is logged, and appended to `errors`)."""
     t_start = time.monotonic()
     base_values = {"bench": BENCH_DIR, "workspace": WORKSPACE}
     os.makedirs(out, exist_ok=True)
@@ -165,6 +166,8 @@ def run_building(a, storey, names, registry, wanted, out, log, building: str = "
                                    WorldOptions(world_model, a.closed_doors))
     except (StoreyError, MapError, PlanningError, SequenceError, SimulationError, ToolError) as e:
         log(f"bench/run: error: {e}")
+        if errors is not None:
+            errors.append(str(e))
         return None
     setup_s = time.monotonic() - t_setup - sum(0.0 if s.reused else s.summary.get("call_wall_s", 0.0)
                                                for s in sequences.values())
@@ -359,16 +362,21 @@ def _main_buildings(a, names, registry, wanted, out, argv) -> int:
     os.makedirs(work, exist_ok=True)
     log(f"[bench] {a.split} set: {len(buildings)} buildings: {', '.join(b.name for b in buildings)}")
     results = []
+    skipped = []  # (building, reason): listed in the pooled results.md, nothing silently left out
     for b in buildings:
         bout = os.path.join(work, b.slug)
         try:
             storey = _storey_of(b, bout, log)
         except (StoreyError, MapError) as e:
             log(f"[bench] {b.name}: skipped: {e}")
+            skipped.append((b.name, str(e)))
             continue
-        res = run_building(a, storey, names, registry, wanted, bout, log, building=b.name, argv=argv)
+        errors: list = []
+        res = run_building(a, storey, names, registry, wanted, bout, log, building=b.name, argv=argv, errors=errors)
         if res is not None:
             results.append(res)
+        else:
+            skipped.append((b.name, "; ".join(errors) or "failed"))
     if not results:
         log("bench/run: error: no building could be run")
         return 2
@@ -377,7 +385,7 @@ def _main_buildings(a, names, registry, wanted, out, argv) -> int:
     from .report import write_pooled
     ctx = {"split": a.split, "seed": a.seed, "duration": a.duration, "runs": a.runs, "runner": a.runner,
            "world_model": a.world_model or "ifc3d", "sensor": a.sensor, "office_seeds": sorted(set(seeds)),
-           "wall_s": time.monotonic() - t0,
+           "wall_s": time.monotonic() - t0, "skipped": skipped,
            "command": "bench/run " + " ".join(shlex.quote(x) for x in (sys.argv[1:] if argv is None else argv))}
     write_pooled(os.path.join(work, "results.md"), ctx, results, [registry[n] for n in wanted], names)
     log(f"[bench] wrote {os.path.join(work, 'results.md')} and runs.csv: {len(results)} buildings, {len(rows)} runs, "

@@ -234,6 +234,9 @@ def write_pooled(path: str, ctx: dict, results: list, methods: list, sequences: 
          "building's own results.md is in its folder.", "",
          "Buildings: " + ", ".join(f"[{res.building}]({res.building.replace('/', '_').replace(' ', '_')}/results.md)"
                                    for res in results), ""]
+    if ctx.get("skipped"):
+        L += ["Not run (the storey cannot be driven or planned; nothing of it is in the tables): " +
+              "; ".join(f"{name}: {reason}" for name, reason in ctx["skipped"]), ""]
     L += ["## Tracking, pooled over the buildings", "",
           "RMSE over every estimate of every run (cm / deg); p95: mean of the runs' 95th percentiles; max: the worst "
           "run's; seconds off and confidently wrong: summed over the runs; inside 95 %: share of estimates inside "
