@@ -102,11 +102,25 @@ Prepared prepare(const PoseGraphMap& map, const SubmapRenderOptions& options) {
           min_x = std::min(min_x, w.x()), min_y = std::min(min_y, w.y());
           max_x = std::max(max_x, w.x()), max_y = std::max(max_y, w.y());
         }
-      // Origins on multiples of the resolution keep renderings of the same map cell-aligned. The
-      // tolerance keeps a bound that is a multiple up to rounding (-0.5000000000000001) from adding a cell.
+      // The output's cell boundaries lie on the lattice of the submaps' cells where the first submap of the
+      // output's resolution is axis-aligned in the output frame (ogm2pgbm's grids all share the OGM's lattice,
+      // which ifc2ogm may shift by a sub-cell phase to put the walls on cell boundaries: resampling onto
+      // another lattice would move every face by up to a cell), else on multiples of the resolution; either
+      // keeps renderings of the same map cell-aligned. The tolerance keeps a bound that is on the lattice up to
+      // rounding (-0.5000000000000001) from adding a cell.
       constexpr double kSnapTolerance = 1e-6;  // cells
-      frame.origin_x = std::floor(min_x / frame.resolution + kSnapTolerance) * frame.resolution;
-      frame.origin_y = std::floor(min_y / frame.resolution + kSnapTolerance) * frame.resolution;
+      Eigen::Vector2d lattice = Eigen::Vector2d::Zero();
+      for (const Source& src : sources) {
+        const double yaw = std::remainder(src.output_from_grid.yaw, M_PI / 2);
+        if (std::abs(src.submap->grid.resolution - frame.resolution) > 1e-9 * frame.resolution) continue;
+        if (std::abs(yaw) < 1e-9) lattice = src.output_from_grid.apply(knownCorners(src.submap->grid).front());
+        break;
+      }
+      auto snap = [&](double v, double phase) {
+        return phase + std::floor((v - phase) / frame.resolution + kSnapTolerance) * frame.resolution;
+      };
+      frame.origin_x = snap(min_x, lattice.x());
+      frame.origin_y = snap(min_y, lattice.y());
       const double w = std::ceil((max_x - frame.origin_x) / frame.resolution - kSnapTolerance);
       const double h = std::ceil((max_y - frame.origin_y) / frame.resolution - kSnapTolerance);
       if (!(w * h <= static_cast<double>(options.max_cells)))

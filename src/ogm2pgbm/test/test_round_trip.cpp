@@ -166,3 +166,41 @@ TEST(RoundTrip, TheInsertionModelLeavesLittleSeenFreeSpaceGrey) {
   EXPECT_LT(r.cartographer_at_5cm.wallFacesOccupied(), 0.7);
   EXPECT_LT(r.cartographer_at_5cm.freeCellsFree(), 0.85);
 }
+
+// ifc2ogm may shift a map's grid by a sub-cell phase (walls on cell boundaries). The rendering the graph
+// localizer matches against (FrozenMap: the submaps fused onto a grid placed by the renderer) keeps that
+// lattice: every cell lands where the OGM has it, not resampled onto multiples of the resolution (which moves
+// each face by the phase).
+TEST(RoundTrip, AMapOffTheResolutionsMultiplesRendersOnItsOwnLattice) {
+  OccupancyMap ogm = bim_map_server::loadMap(std::string(MAPS_DIR) + "/AC20-FZK-Haus/AC20-FZK-Haus_Erdgeschoss.yaml");
+  ogm.origin_x += 0.0173;
+  ogm.origin_y -= 0.031;
+  const Ogm2PgbmResult result = Ogm2PgbmPipeline(Ogm2PgbmOptions{}).run(ogm);
+  const OccupancyMap rendered = renderSubmaps(result.map, SubmapRenderOptions{});
+  const double res = ogm.resolution;
+  ASSERT_NEAR(rendered.resolution, res, 1e-12);
+  auto offLattice = [res](double d) { return std::abs(std::remainder(d, res)); };
+  EXPECT_LT(offLattice(rendered.origin_x - ogm.origin_x), 1e-6);
+  EXPECT_LT(offLattice(rendered.origin_y - ogm.origin_y), 1e-6);
+  size_t walls = 0, same = 0, free = 0, free_same = 0;
+  const cv::Mat1b& inside = result.free_space.inside;
+  for (int y = 1; y + 1 < ogm.height; ++y)
+    for (int x = 1; x + 1 < ogm.width; ++x) {
+      const int v = ogm.at(x, y);
+      const int rx = static_cast<int>(std::floor((ogm.origin_x + (x + 0.5) * res - rendered.origin_x) / res));
+      const int ry = static_cast<int>(std::floor((ogm.origin_y + (y + 0.5) * res - rendered.origin_y) / res));
+      const bool in = rx >= 0 && ry >= 0 && rx < rendered.width && ry < rendered.height;
+      if (v == bim_map_server::kOccupied && inside(y, x - 1) + inside(y, x + 1) + inside(y - 1, x) + inside(y + 1, x)) {
+        ++walls;
+        same += in && rendered.at(rx, ry) == bim_map_server::kOccupied;
+      } else if (v == bim_map_server::kFree && inside(y, x)) {
+        ++free;
+        free_same += in && rendered.at(rx, ry) == bim_map_server::kFree;
+      }
+    }
+  std::printf("off-lattice map: %zu of %zu visible wall cells and %zu of %zu free cells rendered at the same cell\n",
+              same, walls, free_same, free);
+  EXPECT_GT(walls, 1000u);
+  EXPECT_GE(static_cast<double>(same) / walls, 0.99);
+  EXPECT_GE(static_cast<double>(free_same) / free, 0.99);
+}

@@ -108,7 +108,7 @@ def test_wall_cell_count_matches_its_area(gallery, thickness, angle):
     if angle == 0.0:
         assert abs(np.mean(errors)) <= 1.0, errors
     else:
-        assert np.max(np.abs(errors)) <= 1.0, errors
+        assert np.max(np.abs(errors)) <= 1.0 + 1e-9, errors  # up to rounding
 
 
 @pytest.mark.parametrize("kind", ["glass", "railing"])

@@ -152,10 +152,14 @@ def test_storeys_share_one_frame(converted):
         assert storey.grid.shape == (index["height"], index["width"])
         assert storey.sidecar["map"]["origin"] == index["origin"]
         assert [storey.sidecar["map"]["width"], storey.sidecar["map"]["height"]] == [index["width"], index["height"]]
-    # The frame is the union of the storeys' content plus 1 m padding, snapped to the grid.
+    # The frame is the union of the storeys' content plus 1 m padding, its cell boundaries on the grid's phase
+    # (the sub-cell offset that puts the walls' faces on them, the same for every storey).
     x0, y0, _ = index["origin"]
     assert -1.2 <= x0 <= -1.1 + 1e-9 and -1.2 <= y0 <= -1.1 + 1e-9
-    assert abs(x0 / 0.05 - round(x0 / 0.05)) < 1e-6
+    phase = maps[0].sidecar["raster"]["grid_phase_m"]
+    assert all(m.sidecar["raster"]["grid_phase_m"] == phase for m in maps)
+    for v, p in zip((x0, y0), phase):
+        assert abs((v - p) / 0.05 - round((v - p) / 0.05)) < 1e-4
 
 
 def test_map_yaml_is_map_server_format(converted):

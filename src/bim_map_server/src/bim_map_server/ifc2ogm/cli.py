@@ -70,6 +70,13 @@ def build_parser():
         help="m of unknown around the building (default %(default)s)",
     )
     parser.add_argument(
+        "--no-grid-align",
+        action="store_true",
+        help="start the grid at a multiple of the resolution; by default it is shifted by a sub-cell offset "
+        "that puts the walls' axis-parallel faces on cell boundaries as well as they can be (recorded in the "
+        "sidecar as raster.grid_phase_m)",
+    )
+    parser.add_argument(
         "--incline",
         type=_incline,
         action="append",
@@ -118,6 +125,7 @@ def config_from_args(args):
         storeys=args.storey,
         exclude=tuple(args.exclude) if args.exclude else DEFAULT_EXCLUDE,
         padding=args.padding,
+        align_grid=not args.no_grid_align,
         auto_incline=not args.no_incline,
         incline=dict(args.incline),
         min_room_area=args.min_room_area,

@@ -46,6 +46,9 @@ class ConverterConfig:
     storeys: Optional[List[str]] = None  # names or ids; None = all storeys
     exclude: Tuple[str, ...] = DEFAULT_EXCLUDE
     padding: float = 1.0  # m of unknown around the union of all storeys' content
+    # Shift the grid by a sub-cell offset so that the structure's axis-parallel faces fall on cell boundaries
+    # as well as they can (frame.grid_phase); False: the grid starts at a multiple of the resolution.
+    align_grid: bool = True
     auto_incline: bool = True  # tilt the cut with an inclined main floor slab
     incline: Dict[str, Tuple[float, float]] = field(default_factory=dict)  # storey -> (deg about X, Y)
     min_inclination_deg: float = 0.5  # slabs flatter than this count as flat

@@ -11,7 +11,7 @@ from bim_map_server.ifc2ogm import incline, model, semantics
 from bim_map_server.ifc2ogm.config import CLOSING_ENTITIES, DEFAULT_EXCLUDE, ConverterConfig
 from bim_map_server.ifc2ogm.enclosure import FREE, OCCUPIED, classify
 from bim_map_server.ifc2ogm.errors import InputError
-from bim_map_server.ifc2ogm.frame import MapFrame
+from bim_map_server.ifc2ogm.frame import MapFrame, grid_phase
 from bim_map_server.ifc2ogm.progress import Progress
 from bim_map_server.ifc2ogm.raster import layer_cells
 from bim_map_server.ifc2ogm.section import cut_mesh, section_geometry
@@ -305,7 +305,11 @@ def _shared_frame(sections, config, path):
         raise InputError(path, f"no storey cut at {config.cut_height} m meets any structure")
     lo = np.min([b[0] for b in boxes], axis=0)
     hi = np.max([b[1] for b in boxes], axis=0)
-    frame = MapFrame.around(lo[0], lo[1], hi[0], hi[1], config.resolution, config.padding)
+    phase = (0.0, 0.0)
+    if config.align_grid:
+        segments = [seg.reshape(-1, 2, 2) for s in sections for _, seg in s.structure]
+        phase = grid_phase(np.concatenate(segments) if segments else np.zeros((0, 2, 2)), config.resolution)
+    frame = MapFrame.around(lo[0], lo[1], hi[0], hi[1], config.resolution, config.padding, phase)
     if frame.width * frame.height > MAX_CELLS:
         raise InputError(
             path,
@@ -376,7 +380,9 @@ def _write_storey(output, stem, source, storey_map, frame, config):
                 "plane_normal": [round(float(v), 8) for v in cut.plane.normal],
             },
             # How the cut became cells: the section height and the rasterization rule (cell_coverage).
-            "raster": {"section_height_m": config.cut_height, **cell_coverage.describe(frame.resolution)},
+            "raster": {"section_height_m": config.cut_height, **cell_coverage.describe(frame.resolution),
+                       "grid_phase_m": [round(frame.origin_x % frame.resolution, 6) % frame.resolution,
+                                        round(frame.origin_y % frame.resolution, 6) % frame.resolution]},
             "map": {
                 "yaml": names["yaml"],
                 "resolution": frame.resolution,
