@@ -3,8 +3,8 @@ ifc: "/work/shared/data/ifc/AC20-FZK-Haus.ifc"
 schema: IFC4
 frame_id: "map"
 resolution: 0.05
-origin: [-1.5, -1.55, 0.0]
-width: 300
+origin: [-1.549876, -1.549896, 0.0]
+width: 301
 height: 261
 cut_height: 0.3
 storeys:
