@@ -97,11 +97,16 @@ void GmclFilter::setMap(const bim_map_server::OccupancyMap& map) {
     throw std::invalid_argument("the map's origin is rotated (yaw != 0), which MRPT's grid does not support");
   auto grid = std::make_shared<mrpt::maps::COccupancyGridMap2D>();
   const double res = map.resolution;
-  // MRPT rounds both edges to multiples of the resolution; the far edge is tried exact and half a cell short,
-  // whichever float rounding turns into the map's size.
+  // MRPT's grid lies on multiples of its resolution (it rounds both edges to them). A map whose grid ifc2ogm
+  // shifted by a sub-cell phase (walls on cell boundaries) is given to MRPT at the nearest multiple, and each
+  // pose whose likelihood it computes is shifted by the same offset (logLikelihood): exact, as a translation of
+  // the whole map. The far edge is tried exact and half a cell short, whichever float rounding turns into the
+  // map's size.
+  const double ox = std::round(map.origin_x / res) * res, oy = std::round(map.origin_y / res) * res;
+  grid_offset_x_ = map.origin_x - ox;
+  grid_offset_y_ = map.origin_y - oy;
   for (double short_by : {0.0, 0.5, 0.25}) {
-    grid->setSize(map.origin_x, map.origin_x + (map.width - short_by) * res, map.origin_y,
-                  map.origin_y + (map.height - short_by) * res, res, 0.5f);
+    grid->setSize(ox, ox + (map.width - short_by) * res, oy, oy + (map.height - short_by) * res, res, 0.5f);
     if (static_cast<int>(grid->getSizeX()) == map.width && static_cast<int>(grid->getSizeY()) == map.height) break;
   }
   if (static_cast<int>(grid->getSizeX()) != map.width || static_cast<int>(grid->getSizeY()) != map.height)
@@ -332,8 +337,9 @@ double GmclFilter::scanLogLikelihood(const RangeScan& scan, const TPose2D& pose)
 double GmclFilter::logLikelihood(const PreparedScan& scan, const TPose2D& pose, UpdateReport* report) const {
   ++report->likelihood_evaluations;
   if (config_.laser_model_type == LaserModel::kBeam) return config_.laser_likelihood_power * beamLogLikelihood(scan, pose);
+  const TPose2D in_grid(pose.x - grid_offset_x_, pose.y - grid_offset_y_, pose.phi);  // see setMap
   return config_.laser_likelihood_power *
-         grid_->computeObservationLikelihood(*scan.obs, mrpt::poses::CPose3D(CPose2D(pose)));
+         grid_->computeObservationLikelihood(*scan.obs, mrpt::poses::CPose3D(CPose2D(in_grid)));
 }
 
 bool GmclFilter::spread(const RangeScan& scan, const RangeLimits& limits, UpdateReport* report) {

@@ -4,6 +4,7 @@
 
 #include <limits>
 #include <random>
+#include <tuple>
 
 #include "gmcl_handoff/gmcl_filter.h"
 #include "gmcl_handoff/simulation.h"
@@ -355,6 +356,42 @@ TEST(LaserModel, BeamModelPrefersTheTruePoseInAFurnishedWorldMoreOftenThanTheLik
                 beams, poses, best[0], best[1]);
     // Fewer beams tell neighbouring poses apart less often, with either model.
     EXPECT_GE(best[0], best[1] + poses / (beams >= 60 ? 5 : 8)) << beams << " beams";
+  }
+}
+
+// ifc2ogm may shift a map's grid by a sub-cell phase; MRPT's grid lies on multiples of its resolution. The
+// likelihood field of such a map is the likelihood field of the same map moved: a pose's likelihood in the
+// shifted map equals that of the pose moved back in the unshifted one, for both laser models.
+TEST(LaserModel, AMapOffTheResolutionsMultiplesScoresAsTheSameMapMoved) {
+  const auto map = bim_map_server::loadMap(std::string(WORKSPACE_MAPS_DIR) + "/AC20-FZK-Haus/AC20-FZK-Haus_Erdgeschoss.yaml");
+  auto moved = map;
+  const double dx = 0.0173, dy = -0.031;
+  moved.origin_x += dx;
+  moved.origin_y += dy;
+  const ogm2pgbm::RayCaster caster(map);
+  const auto spec = test::ust10lx();
+  for (const LaserModel model : {LaserModel::kLikelihoodField, LaserModel::kBeam}) {
+    GmclConfig c;
+    c.laser_model_type = model;
+    GmclFilter a(c), b(c);
+    a.setMap(map);
+    ASSERT_NO_THROW(b.setMap(moved));
+    int compared = 0;
+    for (const auto& [x, y, yaw] : {std::tuple{4.0, 3.0, 0.3}, std::tuple{7.5, 5.2, -2.0}, std::tuple{2.2, 8.0, 1.4}}) {
+      int cx, cy;
+      if (!map.worldToCell(x, y, &cx, &cy) || !caster.isFree(cx, cy)) continue;
+      RangeScan scan = test::castScan(caster, x, y, yaw, spec);
+      // End points 1 cm in front of the walls: a cast onto the raster ends on cell boundaries, where the last bit
+      // of a coordinate decides the cell.
+      for (float& r : scan.ranges)
+        if (std::isfinite(r) && r > 0.1f) r -= 0.01f;
+      const double la = a.scanLogLikelihood(scan, TPose2D(x, y, yaw));
+      const double lb = b.scanLogLikelihood(scan, TPose2D(x + dx, y + dy, yaw));
+      ASSERT_TRUE(std::isfinite(la));
+      EXPECT_NEAR(lb, la, 1e-6 * std::max(1.0, std::abs(la))) << static_cast<int>(model) << " at " << x << ", " << y;
+      ++compared;
+    }
+    EXPECT_GE(compared, 2);
   }
 }
 

@@ -153,6 +153,7 @@ class GmclFilter {
   mrpt::bayes::CParticleFilter pf_;
   std::unique_ptr<internal::GmclParticles> particles_;
   std::shared_ptr<mrpt::maps::COccupancyGridMap2D> grid_;
+  double grid_offset_x_ = 0.0, grid_offset_y_ = 0.0;  // the map's origin minus MRPT's (setMap)
   bim_map_server::OccupancyMap map_;
   std::unique_ptr<ogm2pgbm::RayCaster> caster_;  // over map_
   std::unique_ptr<BeamCaster> beam_caster_;      // over map_, for the beam model

@@ -274,7 +274,13 @@ int main(int argc, char** argv) {
     GmclConfig c = base;
     c.seed = seed + k;
     const auto wall0 = std::chrono::steady_clock::now();
-    const RunResult r = run(rec, map, c, global, start, until_converged);
+    RunResult r;
+    try {
+      r = run(rec, map, c, global, start, until_converged);
+    } catch (const std::exception& e) {  // a map the filter cannot use, a parameter it refuses
+      std::fprintf(stderr, "gmcl_replay: %s: %s\n", map_path.c_str(), e.what());
+      return 1;
+    }
     const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
     for (const Update& u : r.history)
       if (csv)
