@@ -76,6 +76,10 @@ def s2_run(scen, tmp_path_factory):
         for i in np.lexsort((tracks["t"], tracks["id"])):
             f.write("%.4f,%d,%.6f,%.6f,%.3f\n" % (tracks["t"][i], tracks["id"][i], tracks["x"][i], tracks["y"][i],
                                                    tracks["radius"][i]))
+    # The oracle reads the people as the simulator does, from the file (6 decimals): a beam that grazes a person
+    # magnifies a 1e-7 m difference in the disc's centre into 1e-4 m of range.
+    data = np.genfromtxt(people_csv, delimiter=",", names=True)
+    tracks = {k: np.asarray(data[k]) for k in ("t", "id", "x", "y", "radius")}
     bag = str(d / "run.bag")
     summary = simulate_run_t(yaml_path, traj, bag, SimOptions(noise_free=True, sensor="ideal"), people_csv)
     return {"world": world.grid, "bag": bag, "summary": summary, "people": tracks, "traj": traj, "yaml": yaml_path,
