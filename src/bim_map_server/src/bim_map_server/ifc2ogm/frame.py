@@ -10,6 +10,11 @@ from bim_map_server.cell_coverage import CellLayout
 AXIS_TOLERANCE_RAD = math.radians(1.0)
 
 
+def _phase_of(v, resolution):
+    """v's offset from the multiples of the resolution, in [0, resolution), to a micrometre."""
+    return round(v % resolution, 6) % resolution
+
+
 def grid_phase(segments, resolution):
     """The sub-cell offset (x, y) in [0, resolution) at which cell boundaries best meet the faces.
 
@@ -43,7 +48,7 @@ def grid_phase(segments, resolution):
         if math.hypot(c, s) < 1e-9 * w.sum():  # phases cancel out: no preferred offset
             out.append(0.0)
             continue
-        out.append(round(math.atan2(s, c) / (2.0 * math.pi) * resolution % resolution, 6) % resolution)
+        out.append(_phase_of(math.atan2(s, c) / (2.0 * math.pi) * resolution, resolution))
     return out[0], out[1]
 
 
@@ -67,6 +72,11 @@ class MapFrame:
         width = max(1, math.ceil((xmax + padding - x0) / resolution - 1e-9))
         height = max(1, math.ceil((ymax + padding - y0) / resolution - 1e-9))
         return cls(round(x0, 9), round(y0, 9), resolution, width, height)
+
+    @property
+    def phase(self):
+        """The cell boundaries' offset (x, y) from the multiples of the resolution (grid_phase)."""
+        return _phase_of(self.origin_x, self.resolution), _phase_of(self.origin_y, self.resolution)
 
     @property
     def top_y(self):

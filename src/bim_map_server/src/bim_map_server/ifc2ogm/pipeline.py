@@ -381,8 +381,7 @@ def _write_storey(output, stem, source, storey_map, frame, config):
             },
             # How the cut became cells: the section height and the rasterization rule (cell_coverage).
             "raster": {"section_height_m": config.cut_height, **cell_coverage.describe(frame.resolution),
-                       "grid_phase_m": [round(frame.origin_x % frame.resolution, 6) % frame.resolution,
-                                        round(frame.origin_y % frame.resolution, 6) % frame.resolution]},
+                       "grid_phase_m": list(frame.phase)},
             "map": {
                 "yaml": names["yaml"],
                 "resolution": frame.resolution,
