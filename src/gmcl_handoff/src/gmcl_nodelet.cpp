@@ -29,6 +29,7 @@
 #include "gmcl_handoff/handoff_monitor.h"
 #include "gmcl_handoff/ros_parameters.h"
 #include "graph_localizer/LocalizationStatus.h"
+#include "graph_localizer/map_to_odom.h"
 
 namespace gmcl_handoff {
 
@@ -264,16 +265,7 @@ class GmclNodelet : public nodelet::Nodelet {
     t.header.frame_id = ros_.global_frame_id;
     t.child_frame_id = ros_.odom_frame_id;
     t.transform = tf2::toMsg(monitor_->tfFrozen() ? frozen_map_to_odom_ : map_to_odom_);
-    // Never a stamp already out there: at a hand-over the graph localizer may have published this scan's
-    // map -> odom before its status told us (map -> odom must go forward in time, one publisher per stamp).
-    try {
-      if (tf_buffer_->lookupTransform(ros_.global_frame_id, ros_.odom_frame_id, ros::Time(0)).header.stamp >=
-          t.header.stamp)
-        return;
-    } catch (const tf2::TransformException&) {
-    }
-    tf_broadcaster_.sendTransform(t);
-    published_tf_ = true;
+    if (graph_localizer::sendMapToOdomIfNewer(tf_broadcaster_, *tf_buffer_, t)) published_tf_ = true;
   }
 
   geometry_msgs::PoseWithCovarianceStamped poseMsg(const ros::Time& stamp) const {

@@ -29,6 +29,7 @@
 #include "graph_localizer/LocalizationStatus.h"
 #include "graph_localizer/config_reader.h"
 #include "graph_localizer/graph_localizer.h"
+#include "graph_localizer/map_to_odom.h"
 #include "graph_localizer/scan_preprocessor.h"
 #include "graph_localizer/transform_smoother.h"
 #include "graph_localizer/visualization.h"
@@ -406,13 +407,7 @@ class GraphLocalizerNodelet : public nodelet::Nodelet {
     t.transform.translation.x = m.x;
     t.transform.translation.y = m.y;
     t.transform.rotation = yawQuaternion(m.yaw);
-    // Never a stamp already out there: at a hand-over GMCL may have published this scan's map -> odom before
-    // its status told us it stopped (map -> odom must go forward in time, one publisher per stamp).
-    try {
-      if (tf_buffer_->lookupTransform(map_frame_, odom_frame_, ros::Time(0)).header.stamp >= t.header.stamp) return;
-    } catch (const tf2::TransformException&) {
-    }
-    tf_broadcaster_.sendTransform(t);
+    sendMapToOdomIfNewer(tf_broadcaster_, *tf_buffer_, t);
   }
 
   // The status text in rviz; with GMCL running, also its state and which of the two publishes map -> odom.
