@@ -138,9 +138,9 @@ GraphLocalizer::Candidate GraphLocalizer::evaluate(const std::vector<Eigen::Vect
 }
 
 bool GraphLocalizer::initialize(double stamp, const std::vector<Eigen::Vector2d>& points, const Pose2& odom,
-                                const Pose2& guess, const Acceptance& accept) {
+                                const Pose2& guess, const Acceptance& accept, bool trusted) {
   const Candidate c = evaluate(points, guess);
-  if (c.score < config_.lost_score) return false;
+  if (c.score < config_.lost_score && !(trusted && c.violation < config_.max_violation_fraction)) return false;
   if (accept && !accept(c.score, c.violation)) return false;
   commit(stamp, points, odom, c);
   return true;
@@ -276,13 +276,13 @@ LocalizerUpdate GraphLocalizer::addScan(double stamp, const std::vector<Eigen::V
       const Pose2 guess = *pending_pose_ * pending_odom_->between(odom);
       ok = pending_search_ ? trySearch(stamp, points, odom, false, guess, config_.search.linear_search_window,
                                        config_.search.angular_search_window)
-                           : initialize(stamp, points, odom, guess);
+                           : initialize(stamp, points, odom, guess, nullptr, pending_trusted_);
       // A search that finds nothing convincing (clutter hides the walls): take the given pose, refined by
       // Ceres, rather than wait while the robot drives on. A user's pose as is; GMCL's hand-off (it may be a
       // look-alike) only where it is physically possible: hardly any of the scan behind the map's walls.
       if (!ok && pending_search_ && stamp - pending_since_ >= config_.initial_search_timeout) {
         if (pending_trusted_) {
-          ok = initialize(stamp, points, odom, guess);
+          ok = initialize(stamp, points, odom, guess, nullptr, true);
         } else {
           ok = initialize(stamp, points, odom, guess, [this](double, double violation) {
             return violation < config_.handoff_max_violation_fraction;
@@ -390,23 +390,32 @@ LocalizerUpdate GraphLocalizer::addScan(double stamp, const std::vector<Eigen::V
       state_ = LocalizerState::kTracking;
       u.event = "recovered";
     } else if (stamp - last_search_stamp_ >= config_.relocalization_period &&
-               (u.violation >= config_.max_violation_fraction || lines_disagree ||
-                stamp - lost_since_ > config_.lost_global_after)) {
-      // Search around the last pose first, the whole map once lost for long. While the tracked pose stays
-      // physically possible (hardly any of the scan behind a wall: the map is just hidden, e.g. by furniture
-      // in a room whose walls moved), only the whole-map search after lost_global_after may move it: a local
-      // search there finds look-alike poses nearby that score better than the truth.
+               (u.violation >= config_.max_violation_fraction || lines_disagree)) {
+      // Only a scan that contradicts the tracked pose (beams through the map's walls, lines across them) moves
+      // it: around the last pose first, the whole map once lost for long. While the tracked pose stays
+      // physically possible (the map just hidden, by furniture in a room whose walls moved or by a ring of
+      // clutter), it stays, lost, carried by odometry and the match: such a scan fits elsewhere too (a box of
+      // clutter scores 0.7 in any room of its size; the duplex's S3-2 was relocalized 5 m and 90 degrees off so),
+      // and a robot that was carried off sees through the walls of where it is believed to be.
       const bool global = stamp - lost_since_ > config_.lost_global_after;
       // A candidate must look like tracking (score above the lost threshold, hardly any of the scan behind
       // walls) and be clearly better than where the robot is believed to be: in a room whose walls furniture
       // hides, the true pose scores low too, and a look-alike pose elsewhere can beat it by a little.
-      const double current_score = u.score;
+      const double current_score = u.score, current_violation = u.violation;
       const Acceptance accept = [&](double score, double violation) {
         return score >= threshold && violation < config_.max_violation_fraction &&
                score >= current_score + config_.relocalization_margin;
       };
-      if (trySearch(stamp, points, odom, global, now.pose, 2.0 * config_.search.linear_search_window, M_PI / 2, accept)) {
+      const Pose2 tracked = now.pose;  // copied: a successful search replaces the window
+      if (trySearch(stamp, points, odom, global, tracked, 2.0 * config_.search.linear_search_window, M_PI / 2, accept)) {
         u.event = "relocalized";
+        char why[200];
+        std::snprintf(why, sizeof(why),
+                      "%s search: score %.2f (the tracked pose %.2f, %.0f %% of its scan behind walls), %.2f m / %.0f deg "
+                      "from the tracked pose",
+                      global ? "whole-map" : "local", u.score, current_score, 100.0 * current_violation,
+                      tracked.distanceTo(u.pose), std::abs(normalizeAngle(u.pose.yaw - tracked.yaw)) * 180.0 / M_PI);
+        u.detail = why;
       }
     }
   }

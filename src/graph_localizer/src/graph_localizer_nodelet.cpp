@@ -342,9 +342,10 @@ class GraphLocalizerNodelet : public nodelet::Nodelet {
     const std::string event = u.event == "empty scan" ? std::string() : u.event;
     if (u.state != last_published_state_ || publishing_tf_ != last_published_tf_ || !event.empty() ||
         (stamp - last_status_stamp_).toSec() > 0.5) {
-      // The rule that made it lost stays in the message while lost (u.detail is kept until the next loss).
-      const bool lost = u.state == LocalizerState::kLost && !u.detail.empty();
-      publishStatus(stamp, lost ? (event.empty() ? "lost" : event) + ": " + u.detail : event, event);
+      // The rule that made it lost stays in the message while lost (u.detail is kept until the next event that
+      // explains itself); a relocalization says which search found it, how well it scores and how far it moved.
+      const bool explained = !u.detail.empty() && (u.state == LocalizerState::kLost || event == "relocalized");
+      publishStatus(stamp, explained ? (event.empty() ? "lost" : event) + ": " + u.detail : event, event);
     }
     if ((stamp - last_markers_stamp_).toSec() > 0.5) {
       markers_pub_.publish(windowMarkers(*localizer_, map_frame_, stamp, statusText(u)));

@@ -206,6 +206,61 @@ TEST(GraphLocalizer, ReportsLostAfterAKidnappingAndRelocalizes) {
   EXPECT_LT(u.pose.distanceTo(elsewhere), 0.05);
 }
 
+TEST(GraphLocalizer, ABoxOfClutterThatFitsARoomElsewhereDoesNotMoveAPoseItDoesNotContradict) {
+  // Boxed in by clutter shaped like the left room's upper part (3.8 x 3.1 m inside): the scan sees only the
+  // box, which fits that part of the map (three of its walls) far better than anything fits at the true pose,
+  // and puts nothing behind the right room's walls. Lost (the score stays low), but no search may take the
+  // box for the room (the duplex's S3-2 was so relocalized 5 m and 90 degrees off).
+  LocalizerConfig config;
+  config.lost_timeout_unexplained = 2.0;
+  config.lost_global_after = 1.0;
+  GraphLocalizer loc(world().frozen, config);
+  const Pose2 pose(9.9, 6.5, 0.4);
+  double t = 0.0;
+  startAt(loc, pose, &t);
+  ASSERT_EQ(loc.state(), LocalizerState::kTracking);
+  bim_map_server::OccupancyMap boxed = world().map;
+  for (double y = 4.8; y < 8.3; y += 0.025)
+    for (double x = 7.8; x < 12.0; x += 0.025) {
+      const bool inside = x > 8.0 && x < 11.8 && y > 5.0 && y < 8.1;
+      int gx, gy;
+      if (!inside && boxed.worldToCell(x, y, &gx, &gy)) boxed.at(gx, gy) = bim_map_server::kOccupied;
+    }
+  const ogm2pgbm::RayCaster caster(boxed);
+  bool lost = false;
+  for (int i = 0; i < 150; ++i, t += 0.1) {
+    const LocalizerUpdate u = loc.addScan(t, test::scanAt(caster, pose), Pose2());
+    lost |= loc.state() == LocalizerState::kLost;
+    EXPECT_NE(u.event, "relocalized") << "at t = " << t << ": " << u.detail;
+    EXPECT_LT(u.pose.distanceTo(pose), 0.1) << "at t = " << t;
+    EXPECT_LT(u.violation, config.max_violation_fraction) << "at t = " << t;
+  }
+  EXPECT_TRUE(lost);
+}
+
+TEST(GraphLocalizer, TakesTheUsersPoseWhereClutterHidesEveryWallButNotAHandOffThere) {
+  // Boxed in: every beam ends on furniture, nothing scores. The user's pose (initial_pose_*, /initialpose) is
+  // taken after initial_search_timeout as long as the scan does not contradict it (the crane hall's S3 never
+  // started tracking); GMCL's hand-off, which may be a look-alike, needs the map to confirm it.
+  const Pose2 pose(3.0, 2.5, 0.3);
+  const std::vector<ogm2pgbm::Disc> furniture = ringOfDiscs(pose, 0.7, 40, 0.1);
+  for (const bool trusted : {true, false}) {
+    LocalizerConfig config;
+    GraphLocalizer loc(world().frozen, config);
+    loc.setPose(pose, true, trusted);
+    double t = 0.0;
+    LocalizerUpdate u;
+    for (int i = 0; i < 30; ++i, t += 0.1) u = loc.addScan(t, test::scanAt(world().caster, pose, nullptr, 0.0, furniture), Pose2());
+    EXPECT_LT(u.score, config.lost_score) << "trusted " << trusted;
+    if (trusted) {
+      ASSERT_EQ(loc.state(), LocalizerState::kTracking);
+      EXPECT_LT(u.pose.distanceTo(pose), 0.05);
+    } else {
+      EXPECT_EQ(loc.state(), LocalizerState::kInitializing);
+    }
+  }
+}
+
 TEST(GraphLocalizer, StaysTrackingWhenFurnitureHidesTheWalls) {
   // Furniture around the robot (not in the map) hides most walls for 6 s: the score collapses, but no point
   // lies behind a wall, so the pose is not contradicted and the localizer keeps tracking (it used to report

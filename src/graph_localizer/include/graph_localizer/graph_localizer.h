@@ -44,7 +44,7 @@ struct LocalizerUpdate {
   int lines_near_walls = 0, lines_used = 0;  // of the last node's match (ScanMatch)
   double line_agreement = 1.0;  // slow average of lines_used over that of lines_near_walls (1 without lines)
   std::string event;        // "initialized", "lost", "relocalized", ... (empty if nothing happened)
-  std::string detail;       // why, for "lost": which rule and its figures
+  std::string detail;       // why: for "lost" which rule and its figures; for "relocalized" the search, scores, jump
 };
 
 class GraphLocalizer {
@@ -92,8 +92,11 @@ class GraphLocalizer {
   Candidate evaluate(const std::vector<Eigen::Vector2d>& points, const Pose2& guess) const;
   // Starts tracking at a candidate: a new window, the match's information as the anchor's prior.
   void commit(double stamp, const std::vector<Eigen::Vector2d>& points, const Pose2& odom, const Candidate& c);
+  // Tracking from `guess` refined, if it scores lost_score (a `trusted` pose, the user's: or if it is merely not
+  // contradicted, under max_violation_fraction of its scan behind walls: clutter may hide every wall) and
+  // `accept` agrees.
   bool initialize(double stamp, const std::vector<Eigen::Vector2d>& points, const Pose2& odom, const Pose2& guess,
-                  const Acceptance& accept = nullptr);
+                  const Acceptance& accept = nullptr, bool trusted = false);
   bool trySearch(double stamp, const std::vector<Eigen::Vector2d>& points, const Pose2& odom, bool global,
                  const Pose2& center, double linear, double angular, const Acceptance& accept = nullptr);
   std::vector<MatchTarget> frozenTargets(const Pose2& pose) const;
