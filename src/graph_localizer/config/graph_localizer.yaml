@@ -22,6 +22,8 @@ line_max_deviation: 0.05       # m from the line fitted so far
 line_min_points: 6
 line_min_length: 0.3           # m
 window_size: 60
+window_max_iterations: 10
+window_function_tolerance: 0.001  # the window's solve stops when an iteration lowers the cost by less than this share
 scan_to_scan_matches: 2         # scan-to-scan edges per new node (ICP against the nodes 1, stride, ... before it); 0 = off
 scan_to_scan_stride: 8
 scan_to_scan_point_sigma: 0.01  # m: an edge's information = ICP Hessian / point_sigma^2

@@ -45,6 +45,8 @@ LocalizerConfig readLocalizerConfig(const bim_map_server::ParameterSource& p) {
   get(p, "min_score", &c.search.min_score);
   get(p, "global_localization_min_score", &c.search.global_localization_min_score);
   get(p, "window_size", &c.window.window_size);
+  get(p, "window_max_iterations", &c.window.max_num_iterations);
+  get(p, "window_function_tolerance", &c.window.function_tolerance);
   get(p, "odometry_translation_sigma", &c.window.odometry_translation_sigma);
   get(p, "odometry_translation_sigma_per_meter", &c.window.odometry_translation_sigma_per_meter);
   get(p, "odometry_rotation_sigma", &c.window.odometry_rotation_sigma);

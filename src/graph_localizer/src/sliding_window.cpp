@@ -169,6 +169,7 @@ Eigen::Matrix3d SlidingWindow::optimize() {
     so.linear_solver_type = ceres::DENSE_NORMAL_CHOLESKY;
   }
   so.max_num_iterations = options_.max_num_iterations;
+  so.function_tolerance = options_.function_tolerance;
   so.num_threads = 1;
   so.logging_type = ceres::SILENT;
   ceres::Solver::Summary summary;

@@ -25,6 +25,8 @@ struct SlidingWindowOptions {
   // Robust loss on scan-to-scan edges (Cauchy, in stds): a pair misled by people walking is down-weighted.
   double scan_to_scan_loss_scale = 3.0;
   int max_num_iterations = 10;
+  // The solve stops when an iteration lowers the cost by less than this share (Ceres' function_tolerance).
+  double function_tolerance = 1e-3;
 };
 
 // A constraint from scan matching: the node's pose in a frozen submap's frame (the submap is fixed in the
