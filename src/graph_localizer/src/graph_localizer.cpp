@@ -138,9 +138,9 @@ GraphLocalizer::Candidate GraphLocalizer::evaluate(const std::vector<Eigen::Vect
 }
 
 bool GraphLocalizer::initialize(double stamp, const std::vector<Eigen::Vector2d>& points, const Pose2& odom,
-                                const Pose2& guess, const Acceptance& accept, bool trusted) {
+                                const Pose2& guess, const Acceptance& accept) {
   const Candidate c = evaluate(points, guess);
-  if (c.score < config_.lost_score && !(trusted && c.violation < config_.max_violation_fraction)) return false;
+  if (c.score < config_.lost_score && !(pending_trusted_ && c.violation < config_.max_violation_fraction)) return false;
   if (accept && !accept(c.score, c.violation)) return false;
   commit(stamp, points, odom, c);
   return true;
@@ -276,13 +276,13 @@ LocalizerUpdate GraphLocalizer::addScan(double stamp, const std::vector<Eigen::V
       const Pose2 guess = *pending_pose_ * pending_odom_->between(odom);
       ok = pending_search_ ? trySearch(stamp, points, odom, false, guess, config_.search.linear_search_window,
                                        config_.search.angular_search_window)
-                           : initialize(stamp, points, odom, guess, nullptr, pending_trusted_);
+                           : initialize(stamp, points, odom, guess);
       // A search that finds nothing convincing (clutter hides the walls): take the given pose, refined by
       // Ceres, rather than wait while the robot drives on. A user's pose as is; GMCL's hand-off (it may be a
       // look-alike) only where it is physically possible: hardly any of the scan behind the map's walls.
       if (!ok && pending_search_ && stamp - pending_since_ >= config_.initial_search_timeout) {
         if (pending_trusted_) {
-          ok = initialize(stamp, points, odom, guess, nullptr, true);
+          ok = initialize(stamp, points, odom, guess);
         } else {
           ok = initialize(stamp, points, odom, guess, [this](double, double violation) {
             return violation < config_.handoff_max_violation_fraction;

@@ -92,11 +92,11 @@ class GraphLocalizer {
   Candidate evaluate(const std::vector<Eigen::Vector2d>& points, const Pose2& guess) const;
   // Starts tracking at a candidate: a new window, the match's information as the anchor's prior.
   void commit(double stamp, const std::vector<Eigen::Vector2d>& points, const Pose2& odom, const Candidate& c);
-  // Tracking from `guess` refined, if it scores lost_score (a `trusted` pose, the user's: or if it is merely not
-  // contradicted, under max_violation_fraction of its scan behind walls: clutter may hide every wall) and
-  // `accept` agrees.
+  // Tracking from the given pose `guess` refined, if it scores lost_score (a trusted one, the user's: or if it is
+  // merely not contradicted, under max_violation_fraction of its scan behind walls: clutter may hide every wall)
+  // and `accept` agrees.
   bool initialize(double stamp, const std::vector<Eigen::Vector2d>& points, const Pose2& odom, const Pose2& guess,
-                  const Acceptance& accept = nullptr, bool trusted = false);
+                  const Acceptance& accept = nullptr);
   bool trySearch(double stamp, const std::vector<Eigen::Vector2d>& points, const Pose2& odom, bool global,
                  const Pose2& center, double linear, double angular, const Acceptance& accept = nullptr);
   std::vector<MatchTarget> frozenTargets(const Pose2& pose) const;
