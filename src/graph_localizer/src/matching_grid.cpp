@@ -101,8 +101,6 @@ MatchingGrid::MatchingGrid(int width, int height, double resolution, const Eigen
       const bool flat = options.plateau_factor > 0.0 && std::abs(d) > options.plateau_factor * t;
       distance_[static_cast<size_t>(y) * sd_width_ + x] = flat ? std::copysign(t, d) : t * std::tanh(d / t);
     }
-  grid2d_.reset(new ceres::Grid2D<double, 1>(distance_.data(), 0, sd_height_, 0, sd_width_));
-  interpolator_.reset(new ceres::BiCubicInterpolator<ceres::Grid2D<double, 1>>(*grid2d_));
 
   world_min_ = Eigen::Vector2d::Constant(1e300);
   world_max_ = Eigen::Vector2d::Constant(-1e300);
@@ -142,6 +140,61 @@ std::unique_ptr<MatchingGrid> MatchingGrid::fromOccupancyMap(const bim_map_serve
 bool MatchingGrid::containsWorld(const Eigen::Vector2d& p) const {
   const Eigen::Vector2d g = world_to_grid_ * p - origin_;
   return g.x() >= 0 && g.y() >= 0 && g.x() < width_ * resolution_ && g.y() < height_ * resolution_;
+}
+
+namespace {
+
+// Catmull-Rom weights of the samples at -1, 0, 1, 2 for a point at t in [0, 1) and of their derivatives.
+void catmullRomWeights(double t, double w[4], double dw[4]) {
+  const double t2 = t * t, t3 = t2 * t;
+  w[0] = 0.5 * (-t3 + 2.0 * t2 - t);
+  w[1] = 0.5 * (3.0 * t3 - 5.0 * t2 + 2.0);
+  w[2] = 0.5 * (-3.0 * t3 + 4.0 * t2 + t);
+  w[3] = 0.5 * (t3 - t2);
+  dw[0] = 0.5 * (-3.0 * t2 + 4.0 * t - 1.0);
+  dw[1] = 0.5 * (9.0 * t2 - 10.0 * t);
+  dw[2] = 0.5 * (-9.0 * t2 + 8.0 * t + 1.0);
+  dw[3] = 0.5 * (3.0 * t2 - 2.0 * t);
+}
+
+}  // namespace
+
+double MatchingGrid::interpolate(double row, double col, double* d_row, double* d_col) const {
+  // The scan matcher's inner loop (every point, every iteration): one pass over the 4 x 4 samples for the value
+  // and both derivatives.
+  if (!(std::isfinite(row) && std::isfinite(col)) || distance_.empty()) {
+    if (d_row) *d_row = 0.0;
+    if (d_col) *d_col = 0.0;
+    return distance_.empty() ? 0.0 : distance_.front();
+  }
+  const double fr = std::floor(row), fc = std::floor(col);
+  // Far outside the lattice every sample is a border sample: clamp before converting (no int overflow).
+  const int r0 = static_cast<int>(std::clamp(fr, -2.0, static_cast<double>(sd_height_))) - 1;
+  const int c0 = static_cast<int>(std::clamp(fc, -2.0, static_cast<double>(sd_width_))) - 1;
+  double wr[4], dwr[4], wc[4], dwc[4];
+  catmullRomWeights(row - fr, wr, dwr);
+  catmullRomWeights(col - fc, wc, dwc);
+  int rows[4], cols[4];
+  for (int k = 0; k < 4; ++k) {
+    rows[k] = std::clamp(r0 + k, 0, sd_height_ - 1);
+    cols[k] = std::clamp(c0 + k, 0, sd_width_ - 1);
+  }
+  double value = 0.0, v_row = 0.0, v_col = 0.0;
+  for (int i = 0; i < 4; ++i) {
+    const double* line = distance_.data() + static_cast<size_t>(rows[i]) * sd_width_;
+    double f = 0.0, df = 0.0;  // along the row: value and derivative across columns
+    for (int j = 0; j < 4; ++j) {
+      const double p = line[cols[j]];
+      f += wc[j] * p;
+      df += dwc[j] * p;
+    }
+    value += wr[i] * f;
+    v_row += dwr[i] * f;
+    v_col += wr[i] * df;
+  }
+  if (d_row) *d_row = v_row;
+  if (d_col) *d_col = v_col;
+  return value;
 }
 
 double MatchingGrid::signedDistanceAt(const Eigen::Vector2d& world) const {

@@ -2,7 +2,7 @@
 // likelihood for scoring and branch and bound.
 #pragma once
 
-#include <ceres/cubic_interpolation.h>
+#include <ceres/jet.h>
 
 #include <cstdint>
 #include <memory>
@@ -54,13 +54,16 @@ class MatchingGrid {
                                                         const MatchingGridOptions& options);
 
   // Truncated signed distance [m] at a point of the grid frame. Templated for Ceres' Jets.
-  template <typename T>
-  T signedDistance(const T& gx, const T& gy) const {
-    const T col = (gx - origin_.x()) / sd_resolution_ - 0.5;
-    const T row = (gy - origin_.y()) / sd_resolution_ - 0.5;
-    T value;
-    interpolator_->Evaluate(row, col, &value);
-    return value;
+  double signedDistance(double gx, double gy) const {
+    return interpolate((gy - origin_.y()) / sd_resolution_ - 0.5, (gx - origin_.x()) / sd_resolution_ - 0.5, nullptr,
+                       nullptr);
+  }
+  template <int N>
+  ceres::Jet<double, N> signedDistance(const ceres::Jet<double, N>& gx, const ceres::Jet<double, N>& gy) const {
+    double d_row = 0.0, d_col = 0.0;
+    const double value = interpolate((gy.a - origin_.y()) / sd_resolution_ - 0.5,
+                                     (gx.a - origin_.x()) / sd_resolution_ - 0.5, &d_row, &d_col);
+    return ceres::Jet<double, N>(value, (d_col * gx.v + d_row * gy.v) / sd_resolution_);
   }
   // Signed distance at a map-frame point (nearest cell, no interpolation).
   double signedDistanceAt(const Eigen::Vector2d& world) const;
@@ -104,6 +107,9 @@ class MatchingGrid {
   double resolution_;
   Eigen::Vector2d origin_;
   Pose2 grid_to_world_, world_to_grid_;
+  // Bicubic (Catmull-Rom) interpolation of distance_ at fractional lattice coordinates (cell centres at
+  // integers; indices beyond the lattice clamp to its border) and its derivatives per lattice cell.
+  double interpolate(double row, double col, double* d_row, double* d_col) const;
   std::vector<double> distance_;   // truncated signed distance per cell of the distance lattice [m]
   double sd_resolution_ = 0.0;     // the distance lattice: the cells split to distance_resolution
   int sd_width_ = 0, sd_height_ = 0;
@@ -112,8 +118,6 @@ class MatchingGrid {
   std::vector<float> likelihood_;
   std::vector<float> wall_direction_;   // grid frame [rad]
   std::vector<float> wall_coherence_;
-  std::unique_ptr<ceres::Grid2D<double, 1>> grid2d_;
-  std::unique_ptr<ceres::BiCubicInterpolator<ceres::Grid2D<double, 1>>> interpolator_;
   Eigen::Vector2d world_min_, world_max_;
   size_t occupied_cells_ = 0;
 };
