@@ -10,6 +10,8 @@ plateau_factor: 1.0             # ... and exactly flat (±truncation) farther th
 occupied_space_weight: 1.0
 translation_weight: 0.1
 rotation_weight: 0.1
+max_num_iterations: 20
+match_function_tolerance: 0.001  # the scan match stops when an iteration lowers the cost by less than this share
 point_sigma: 0.01              # m: assumed wall-distance noise of a scan point (a match's information)
 line_weight: 2.0               # heading from wall directions (straight scan pieces vs the map's walls); 0 = off
 line_max_wall_distance: 0.3    # m: a line is used only this close to a map wall ...

@@ -123,6 +123,7 @@ ScanMatch CeresScanMatcher::match(const Pose2& prior, const Pose2& initial, cons
   ceres::Solver::Options so;
   so.linear_solver_type = ceres::DENSE_QR;
   so.max_num_iterations = options_.max_num_iterations;
+  so.function_tolerance = options_.function_tolerance;
   so.num_threads = 1;
   so.logging_type = ceres::SILENT;
   so.minimizer_progress_to_stdout = false;

@@ -28,6 +28,7 @@ LocalizerConfig readLocalizerConfig(const bim_map_server::ParameterSource& p) {
   get(p, "translation_weight", &c.ceres.translation_weight);
   get(p, "rotation_weight", &c.ceres.rotation_weight);
   get(p, "max_num_iterations", &c.ceres.max_num_iterations);
+  get(p, "match_function_tolerance", &c.ceres.function_tolerance);
   get(p, "point_sigma", &c.ceres.point_sigma);
   get(p, "line_weight", &c.ceres.line_weight);
   get(p, "line_max_wall_distance", &c.ceres.line_max_wall_distance);

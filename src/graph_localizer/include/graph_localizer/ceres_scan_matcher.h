@@ -17,6 +17,10 @@ struct CeresScanMatcherOptions {
   double translation_weight = 0.1;     // pull towards the prior translation [1/m]
   double rotation_weight = 0.1;        // pull towards the prior heading [1/rad]
   int max_num_iterations = 20;
+  // The match stops when an iteration lowers the cost by less than this share (Ceres' function_tolerance).
+  // Ceres' 1e-6 ran 11 iterations per match (a tenth hit the cap of 20) for sub-millimetre steps; 1e-3 runs 3
+  // (tuning set: pooled RMSE S1/S2/S3 0.98/1.25/1.36 -> 0.96/1.16/1.30 cm, no bag worse by more than 0.01 cm).
+  double function_tolerance = 1e-3;
   // Assumed std of a point's distance to its wall [m], for the information matrix of a match.
   double point_sigma = 0.01;  // bench S2-1 0.02 -> 0.01 (with window_size 60): rotational RMSE 0.68 -> 0.49 deg
   // Scan points are not independent (a wall is one observation, not hundreds): the information of a match is
