@@ -316,6 +316,89 @@ TEST(SlidingWindow, RejectsAnOutlierMatch) {
   EXPECT_NEAR(w.nodes()[12].pose.y, 0.0, 0.03);
 }
 
+TEST(SlidingWindow, ReachesTheLeastSquaresOptimumAndItsMarginalCovariance) {
+  // A turning chain with odometry, scan-to-scan edges two nodes back, three map matches and an anchor prior, all
+  // slightly inconsistent; losses so wide that they are quadratic. Reference: dense Gauss-Newton with numerical
+  // Jacobians of the same errors, and the inverse of its J^T Omega J.
+  SlidingWindowOptions o;
+  o.window_size = 20;
+  o.max_num_iterations = 50;
+  o.function_tolerance = 1e-15;
+  o.match_loss_scale = o.scan_to_scan_loss_scale = 1e6;
+  SlidingWindow w(o);
+  const int n = 7;
+  struct Edge {
+    int a, b;  // a = -1: unary on b
+    Pose2 z;
+    Eigen::Matrix3d info;
+  };
+  std::vector<Edge> edges;
+  std::vector<Pose2> odom;
+  for (int i = 0; i < n; ++i) odom.push_back(i ? odom.back() * Pose2(0.4, 0.0, 0.3) : Pose2(1.0, 2.0, 0.5));
+  const Eigen::Matrix3d match_info = Eigen::Vector3d(1e4, 4e3, 2e3).asDiagonal();
+  Eigen::Matrix3d s2s_info;
+  s2s_info << 2e4, 3e3, 0.0, 3e3, 1e4, 1e3, 0.0, 1e3, 5e4;
+  for (int i = 0; i < n; ++i) {
+    WindowNode node;
+    node.stamp = i;
+    node.odom = odom[i];
+    node.pose = odom[i] * Pose2(0.01 * i, -0.005 * i, 0.002 * i);  // initial guess off the optimum
+    if (i % 3 == 0) {
+      const Pose2 z = odom[i] * Pose2(0.02, -0.03 + 0.01 * i, 0.01);
+      node.constraints.push_back({-1, Pose2(), z, match_info});
+      edges.push_back({-1, i, z, match_info});
+    }
+    if (i >= 2) {
+      const Pose2 z = odom[i - 2].between(odom[i]) * Pose2(0.015, -0.01, 0.004);
+      node.relative.push_back({2, z, s2s_info});
+      edges.push_back({i - 2, i, z, s2s_info});
+    }
+    if (i >= 1) {
+      const Pose2 z = odom[i - 1].between(odom[i]);
+      edges.push_back({i - 1, i, z, w.odometryCovariance(z).inverse()});
+    }
+    w.add(node, nullptr);
+    if (i == 0) {
+      const Eigen::Matrix3d anchor = Eigen::Vector3d(1e-4, 2e-4, 1e-5).asDiagonal();
+      w.setAnchorCovariance(anchor);
+      edges.push_back({-1, 0, node.pose, anchor.inverse()});
+    }
+  }
+  const Eigen::Matrix3d cov = w.optimize();
+
+  auto error = [](const Edge& e, const Eigen::VectorXd& x) {
+    const Pose2 b(x[3 * e.b], x[3 * e.b + 1], x[3 * e.b + 2]);
+    const Pose2 got = e.a < 0 ? b : Pose2(x[3 * e.a], x[3 * e.a + 1], x[3 * e.a + 2]).between(b);
+    return Eigen::Vector3d(got.x - e.z.x, got.y - e.z.y, normalizeAngle(got.yaw - e.z.yaw));
+  };
+  Eigen::VectorXd x(3 * n);
+  for (int i = 0; i < n; ++i) x.segment<3>(3 * i) << odom[i].x, odom[i].y, odom[i].yaw;
+  Eigen::MatrixXd h;
+  for (int iteration = 0; iteration < 30; ++iteration) {
+    h = Eigen::MatrixXd::Zero(3 * n, 3 * n);
+    Eigen::VectorXd g = Eigen::VectorXd::Zero(3 * n);
+    for (const Edge& e : edges) {
+      Eigen::MatrixXd j(3, 3 * n);
+      for (int k = 0; k < 3 * n; ++k) {
+        Eigen::VectorXd plus = x, minus = x;
+        plus[k] += 1e-6;
+        minus[k] -= 1e-6;
+        j.col(k) = (error(e, plus) - error(e, minus)) / 2e-6;
+      }
+      h += j.transpose() * e.info * j;
+      g += j.transpose() * e.info * error(e, x);
+    }
+    x -= h.ldlt().solve(g);
+  }
+  for (int i = 0; i < n; ++i) {
+    EXPECT_NEAR(w.nodes()[i].pose.x, x[3 * i], 1e-6) << "node " << i;
+    EXPECT_NEAR(w.nodes()[i].pose.y, x[3 * i + 1], 1e-6) << "node " << i;
+    EXPECT_NEAR(normalizeAngle(w.nodes()[i].pose.yaw - x[3 * i + 2]), 0.0, 1e-7) << "node " << i;
+  }
+  const Eigen::Matrix3d expected = h.inverse().bottomRightCorner<3, 3>();
+  EXPECT_LT((cov - expected).norm(), 1e-4 * expected.norm()) << "window:\n" << cov << "\nreference:\n" << expected;
+}
+
 TEST(Covariance, GrowsAlongADegenerateCorridor) {
   // A long featureless corridor: scans constrain across it, not along it.
   bim_map_server::OccupancyMap corridor(1400, 60, 0.05, 0.0, 0.0, bim_map_server::kUnknown);

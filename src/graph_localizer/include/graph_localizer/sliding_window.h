@@ -1,5 +1,5 @@
-// A small pose graph over the most recent nodes: odometry edges between consecutive nodes and match
-// constraints to the frozen submaps, optimized with robust losses (a fixed-lag smoother).
+// A small pose graph over the most recent nodes: odometry edges between consecutive nodes, scan-to-scan edges and
+// match constraints to the frozen submaps, optimized with robust losses (a fixed-lag smoother).
 #pragma once
 
 #include <Eigen/Core>
@@ -24,8 +24,9 @@ struct SlidingWindowOptions {
   double match_loss_scale = 3.0;
   // Robust loss on scan-to-scan edges (Cauchy, in stds): a pair misled by people walking is down-weighted.
   double scan_to_scan_loss_scale = 3.0;
+  // The solve (Levenberg-Marquardt on the banded normal equations) stops after max_num_iterations steps or when
+  // a step lowers the cost by less than this share.
   int max_num_iterations = 10;
-  // The solve stops when an iteration lowers the cost by less than this share (Ceres' function_tolerance).
   double function_tolerance = 1e-3;
 };
 
