@@ -68,7 +68,7 @@ scan_tf_timeout: 0.5        # s a scan may wait for odom tf (measured in newer s
 tf_max_translation_rate: 0.2
 tf_max_rotation_rate: 0.1
 deskew: true                    # a sweeping laser's beams moved to where the robot was at the stamp (time_increment > 0)
-map_sigma: 0.01                 # m: the map's accuracy in the reported covariance (directions the match constrains)
+map_sigma: 0.02                 # m: the map's accuracy in the reported covariance (directions the match constrains)
 map_sigma_yaw: 0.003            # rad
 map_constrained_ratio: 0.05     # a direction counts as constrained above this share of the best one's information
 violation_weight: 3.0           # merit = score - this x the share of the scan behind walls (comparing candidates)

@@ -41,9 +41,7 @@ struct LocalizerConfig {
   // nodes does not remove it; added in the directions the newest match constrains, the more the fewer walls
   // constrain them (map_sigma^2 x the best direction's information over theirs; along a corridor's axis, beyond
   // map_constrained_ratio, the window's odometry-driven uncertainty is what counts). 0 = the window's alone.
-  // Calibrated on the 3D bench's tuning set: 0.02 put 100 % of its errors inside the 95 % ellipse in S1-S3
-  // (conservative), 0.01 puts 100 / 97 / 98 % (the accuracy is the same: the window does not use it).
-  double map_sigma = 0.01;                       // m
+  double map_sigma = 0.02;                       // m
   double map_sigma_yaw = 0.003;                  // rad
   double map_constrained_ratio = 0.05;           // a direction counts as constrained above this share of the best
 
