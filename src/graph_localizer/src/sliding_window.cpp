@@ -310,8 +310,8 @@ Eigen::Matrix3d SlidingWindow::optimize() {
 
   // Marginal covariance of the newest node (the answer): its block of the inverse Gauss-Newton Hessian J^T W J at
   // the optimum (robust weights applied), from the band factor and three right-hand sides. A fixed node has no
-  // columns: a tiny ridge keeps the matrix invertible.
-  if (fixed == n - 1) return cov;
+  // columns: a tiny ridge keeps the matrix invertible. (Only the oldest node is ever fixed, and a window of one
+  // fixed node returned above: the newest is always free here.)
   a = h;
   for (int k = 0; k < dim; ++k) a(k, k) += 1e-12;
   if (!bandCholesky(&a, band)) return cov;

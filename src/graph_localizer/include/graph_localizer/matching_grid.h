@@ -53,7 +53,8 @@ class MatchingGrid {
   static std::unique_ptr<MatchingGrid> fromOccupancyMap(const bim_map_server::OccupancyMap& map,
                                                         const MatchingGridOptions& options);
 
-  // Truncated signed distance [m] at a point of the grid frame. Templated for Ceres' Jets.
+  // Truncated signed distance [m] at a point of the grid frame, for doubles and Ceres' Jets (value and gradient
+  // from one bicubic evaluation).
   double signedDistance(double gx, double gy) const {
     return interpolate((gy - origin_.y()) / sd_resolution_ - 0.5, (gx - origin_.x()) / sd_resolution_ - 0.5, nullptr,
                        nullptr);
