@@ -144,6 +144,23 @@ bim_map_server::OccupancyMap clutteredWorld(const SimRun& run, double per_m2, ui
 
 }  // namespace
 
+TEST(SlowAverage, StartsAsThePlainMeanSoTheFirstSampleDoesNotDominate) {
+  // The line monitor's case: the first node after an initialization sees 10 lines near walls, the next 50
+  // nodes (2 s at 25 Hz) 4 each; a 4 s average judged then must say about 4, not the 7.7 of an exponential
+  // average that the first sample started.
+  SlowAverage a;
+  a.add(0.0, 10.0, 4.0);
+  EXPECT_DOUBLE_EQ(a.value, 10.0);
+  for (int k = 1; k <= 50; ++k) a.add(0.04 * k, 4.0, 4.0);
+  EXPECT_NEAR(a.value, (10.0 + 50 * 4.0) / 51, 1e-9);
+  EXPECT_DOUBLE_EQ(a.first, 0.0);
+  // Later it forgets at its time constant: a step from 4 to 0 held for one time constant leaves 4 / e.
+  for (int k = 0; k < 2000; ++k) a.add(2.0 + 0.04 * k, 4.0, 4.0);
+  const double t0 = a.stamp;
+  for (int k = 1; k <= 100; ++k) a.add(t0 + 0.04 * k, 0.0, 4.0);
+  EXPECT_NEAR(a.value, 4.0 * std::exp(-1.0), 1e-3);
+}
+
 TEST(GraphLocalizer, TracksASimulatedRunWithinTwoCentimetres) {
   const SimRun run = simulateRun(7);
   ASSERT_GT(run.truth.size(), 1000u);

@@ -18,15 +18,20 @@ namespace graph_localizer {
 
 enum class LocalizerState { kIdle, kInitializing, kTracking, kLost };
 
-// Exponential average over time (irregular samples): the first sample sets it, each later one pulls it by
-// 1 - exp(-dt / time_constant).
+// Exponential average over time (irregular samples): each sample pulls it by 1 - exp(-dt / time_constant), and
+// by 1 / n while that is more (the n-th sample), so that it starts as the plain mean of the samples so far. Started
+// by the first sample alone, a 4 s average judged 2 s later was still 61 % that sample (the first node after an
+// initialization, matched before the window settled).
 struct SlowAverage {
   double value = 0.0;
   double stamp = -1.0;  // of the last sample, < 0 before the first
   double first = -1.0;  // of the first sample
+  long count = 0;       // samples so far
   void add(double t, double x, double time_constant) {
     if (stamp < 0.0) first = t;
-    const double a = stamp < 0.0 ? 1.0 : 1.0 - std::exp(-std::max(0.0, t - stamp) / time_constant);
+    ++count;
+    const double decay = stamp < 0.0 ? 1.0 : 1.0 - std::exp(-std::max(0.0, t - stamp) / time_constant);
+    const double a = std::max(decay, 1.0 / static_cast<double>(count));
     value += a * (x - value);
     stamp = t;
   }
