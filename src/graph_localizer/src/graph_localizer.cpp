@@ -358,9 +358,10 @@ LocalizerUpdate GraphLocalizer::addScan(double stamp, const std::vector<Eigen::V
   violation_.add(stamp, u.violation, config_.lost_violation_time_constant);
   lines_near_.add(stamp, u.lines_near_walls, config_.lost_line_time_constant);
   lines_used_.add(stamp, u.lines_used, config_.lost_line_time_constant);
-  // Judged once the averages span half a time constant (the first node alone would decide otherwise).
+  // Judged once the averages span a time constant: their plain mean over a shorter start is noisier than the
+  // average they settle to (TST S3-1, heavy clutter at the true pose: 0.15 two seconds in, 0.3-0.8 later).
   const bool judged_by_lines = lines_near_.value >= std::max(1e-9, config_.lost_line_min_near_walls) &&
-                               stamp - lines_near_.first >= 0.5 * config_.lost_line_time_constant;
+                               stamp - lines_near_.first >= config_.lost_line_time_constant;
   u.line_agreement = judged_by_lines ? lines_used_.value / lines_near_.value : 1.0;
   const bool lines_disagree = config_.lost_line_agreement > 0.0 && u.line_agreement < config_.lost_line_agreement;
   // Lost: a low score that the scan contradicts (points behind walls), or that lasts unexplained; or a scan
