@@ -87,7 +87,8 @@ struct LocalizerConfig {
   // lost_line_agreement) is lost; back to tracking then needs the agreement again. A wrong hand-off in clutter
   // (bench S3, GMCL's first hand-off 5 m and 66 deg off, or 0.2 m and 12 deg off) keeps a typical score and
   // little of its scan behind walls, but its lines cross the walls: agreement 0.00-0.08 (median), at the true
-  // pose 0.67-0.96 (median) and never below 0.25 on the bench's runs. 0 = off.
+  // pose 0.67-0.96 (median), down to 0.18 in heavy clutter (TST S3). Judged once the averages span
+  // lost_line_time_constant. 0 = off.
   double lost_line_agreement = 0.15;
   double lost_line_time_constant = 4.0;          // s
   double lost_line_min_near_walls = 1.0;         // lines per node
