@@ -210,6 +210,17 @@ class SystemTest(unittest.TestCase):
         final = tail[len(tail) // 2]
         print("graph localizer after the hand-off: RMSE %.2f cm over %d estimates, final error %.2f cm (median of "
               "the last 2 s), max %.2f cm" % (rmse * 100, len(errors), final * 100, max(errors) * 100))
+        # Where the error was largest: each second's worst estimate over 5 cm (sim time since the first truth).
+        t0 = min(self.rec.truth) * 1e-9
+        worst = {}
+        for p in after:
+            e = self.rec.error(p)
+            if e is not None and e > 0.05:
+                s = int(p[0] * 1e-9 - t0)
+                worst[s] = max(worst.get(s, 0.0), e)
+        if worst:
+            print("  seconds with estimates over 5 cm off (worst): " +
+                  ", ".join("t %d: %.1f cm" % (s, 100 * e) for s, e in sorted(worst.items())))
         self.assertLessEqual(rmse, self.max_rmse)
         self.assertLessEqual(final, self.max_final)
 

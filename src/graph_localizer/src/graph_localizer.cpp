@@ -24,10 +24,10 @@ GraphLocalizer::GraphLocalizer(std::shared_ptr<const FrozenMap> map, const Local
       window_(config.window),
       local_submap_(config.local_submap, config.grid) {}
 
-void GraphLocalizer::setPose(const Pose2& pose, bool search, bool trusted) {
+void GraphLocalizer::setPose(const Pose2& pose, bool search, bool trusted, const std::optional<Pose2>& odom_at_pose) {
   pending_trusted_ = trusted;
   pending_pose_ = pose;
-  pending_odom_.reset();
+  pending_odom_ = odom_at_pose;
   pending_since_ = -1.0;
   pending_search_ = search;
   global_ = false;
@@ -268,9 +268,10 @@ LocalizerUpdate GraphLocalizer::addScan(double stamp, const std::vector<Eigen::V
   if (state_ == LocalizerState::kInitializing) {
     bool ok = false;
     if (pending_pose_) {
-      // The given pose holds at the first scan after it; later attempts carry it along with odometry.
-      if (!pending_odom_) {
-        pending_odom_ = odom;
+      // The given pose holds at its odometry pose if given, else at the first scan after it; it is carried along
+      // with odometry from there.
+      if (pending_since_ < 0.0) {
+        if (!pending_odom_) pending_odom_ = odom;
         pending_since_ = stamp;
       }
       const Pose2 guess = *pending_pose_ * pending_odom_->between(odom);

@@ -479,10 +479,21 @@ class GraphLocalizerNodelet : public nodelet::Nodelet {
     return true;
   }
 
+  // The odometry pose at a given pose's stamp, so that the localizer carries the pose from then to its next
+  // scan; none for a zero stamp or where the tf buffer has no odometry (then the pose holds at the next scan).
+  std::optional<Pose2> odomAt(const ros::Time& stamp) const {
+    if (stamp.isZero()) return std::nullopt;
+    try {
+      return toPose2(tf_buffer_->lookupTransform(odom_frame_, base_frame_, stamp).transform);
+    } catch (const tf2::TransformException&) {
+      return std::nullopt;
+    }
+  }
+
   void onInitialPose(const geometry_msgs::PoseWithCovarianceStamped::ConstPtr& msg) {
     std::lock_guard<std::mutex> lock(mutex_);
     if (!localizer_ || !poseInMapFrame(*msg, "/initialpose")) return;
-    localizer_->setPose(toPose2(msg->pose.pose), initial_pose_search_);
+    localizer_->setPose(toPose2(msg->pose.pose), initial_pose_search_, true, odomAt(msg->header.stamp));
     jump_on_next_fix_ = true;
     NODELET_INFO("graph_localizer: /initialpose (%.2f, %.2f, %.2f): relocalizing", msg->pose.pose.position.x,
                  msg->pose.pose.position.y, tf2::getYaw(msg->pose.pose.orientation));
@@ -506,7 +517,7 @@ class GraphLocalizerNodelet : public nodelet::Nodelet {
                     "hand-off ignored");
       return;
     }
-    localizer_->setPose(toPose2(msg->pose.pose), true, /*trusted=*/false);
+    localizer_->setPose(toPose2(msg->pose.pose), true, /*trusted=*/false, odomAt(msg->header.stamp));
     handoff_pending_ = true;
     NODELET_INFO("graph_localizer: hand-off from GMCL at (%.2f, %.2f, %.2f)", msg->pose.pose.position.x,
                  msg->pose.pose.position.y, tf2::getYaw(msg->pose.pose.orientation));

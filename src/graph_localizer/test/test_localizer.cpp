@@ -255,6 +255,31 @@ TEST(GraphLocalizer, ABoxOfClutterThatFitsARoomElsewhereDoesNotMoveAPoseItDoesNo
   EXPECT_TRUE(lost);
 }
 
+TEST(GraphLocalizer, APoseGivenForAnEarlierStampIsCarriedToTheScanByOdometry) {
+  // GMCL's hand-off is the pose of a scan GMCL processed; it reaches the graph localizer some scans later, the
+  // robot driving on at 1 m/s. With the odometry pose at the hand-off's stamp, the pose is carried to the next
+  // scan; taken as the next scan's pose it is 0.3 m behind (search off, so that only the carrying can help).
+  const Pose2 given(3.0, 2.5, 0.0);                  // true pose at the hand-off's stamp
+  const Pose2 odom_origin(-7.0, 4.0, 1.1);          // an odometry frame unrelated to the map
+  const auto odomAfter = [&](double dx) { return odom_origin * Pose2(dx, 0.0, 0.0); };
+  double error[2];
+  for (const bool carried : {true, false}) {
+    GraphLocalizer loc(world().frozen, LocalizerConfig{});
+    loc.setPose(given, false, true, carried ? std::optional<Pose2>(odomAfter(0.0)) : std::nullopt);
+    LocalizerUpdate u;
+    double t = 0.3;
+    for (double dx = 0.3; dx < 0.65; dx += 0.025, t += 0.025) {
+      const Pose2 truth = given * Pose2(dx, 0.0, 0.0);
+      u = loc.addScan(t, test::scanAt(world().caster, truth), odomAfter(dx));
+      if (u.has_pose) error[carried ? 0 : 1] = u.pose.distanceTo(truth);
+    }
+    ASSERT_TRUE(u.has_pose);
+  }
+  std::printf("0.3 m after the given pose's stamp: error %.1f cm carried by odometry, %.1f cm taken as is\n",
+              100 * error[0], 100 * error[1]);
+  EXPECT_LT(error[0], 0.02);
+}
+
 TEST(GraphLocalizer, TakesTheUsersPoseWhereClutterHidesEveryWallButNotAHandOffThere) {
   // Boxed in: every beam ends on furniture, nothing scores. The user's pose (initial_pose_*, /initialpose) is
   // taken after initial_search_timeout as long as the scan does not contradict it (the crane hall's S3 never

@@ -59,7 +59,11 @@ class GraphLocalizer {
   // Starts from a pose (/initialpose, a hand-off): aligned by a local search (when `search`) and Ceres at the
   // next scan. A `trusted` pose (the user's) is taken as is when the search finds nothing for
   // initial_search_timeout; an untrusted one (GMCL's hand-off, which may be wrong) waits for the search.
-  void setPose(const Pose2& pose, bool search = true, bool trusted = true);
+  // `odom_at_pose`: the odometry pose at the given pose's time (its stamp). The pose is carried from there to
+  // each scan by odometry; without it the pose holds at the next scan (GMCL's hand-off arrives a few scans
+  // after the scan it was computed for, and the robot moved meanwhile).
+  void setPose(const Pose2& pose, bool search = true, bool trusted = true,
+               const std::optional<Pose2>& odom_at_pose = std::nullopt);
   // Whole-map search at the next scans until a pose scores well enough.
   void startGlobalLocalization();
   // Back to idle (time went backwards: the bag looped).
@@ -122,7 +126,7 @@ class GraphLocalizer {
   LocalSubmap local_submap_;
   LocalizerState state_ = LocalizerState::kIdle;
   std::optional<Pose2> pending_pose_;
-  std::optional<Pose2> pending_odom_;  // odometry at the first scan after the pending pose was given
+  std::optional<Pose2> pending_odom_;  // odometry at the pending pose (at its stamp, or at the first scan after it)
   double pending_since_ = -1.0;
   bool pending_trusted_ = true;
   bool pending_search_ = true;
