@@ -301,9 +301,8 @@ class GraphLocalizerNodelet : public nodelet::Nodelet {
     std::optional<SweepMotion> sweep;
     try {
       laser_in_base = toPose2(tf_buffer_->lookupTransform(base_frame_, scan->header.frame_id, stamp).transform);
-      odom = toPose2(tf_buffer_->lookupTransform(odom_frame_, base_frame_, stamp).transform);
-      if (deskewed(*scan))
-        sweep = SweepMotion{odom.between(toPose2(tf_buffer_->lookupTransform(odom_frame_, base_frame_, sweepEnd(*scan)).transform))};
+      odom = odomPose(stamp);
+      if (deskewed(*scan)) sweep = SweepMotion{odom.between(odomPose(sweepEnd(*scan)))};
     } catch (const tf2::TransformException& e) {
       if (tf_throttle_.due(5.0)) NODELET_WARN("graph_localizer: skipping scan at t=%.3f: %s", stamp.toSec(), e.what());
       return;
@@ -479,12 +478,17 @@ class GraphLocalizerNodelet : public nodelet::Nodelet {
     return true;
   }
 
+  // The odometry pose (tf odom -> base) at `stamp`; throws tf2::TransformException where the buffer has none.
+  Pose2 odomPose(const ros::Time& stamp) const {
+    return toPose2(tf_buffer_->lookupTransform(odom_frame_, base_frame_, stamp).transform);
+  }
+
   // The odometry pose at a given pose's stamp, so that the localizer carries the pose from then to its next
   // scan; none for a zero stamp or where the tf buffer has no odometry (then the pose holds at the next scan).
   std::optional<Pose2> odomAt(const ros::Time& stamp) const {
     if (stamp.isZero()) return std::nullopt;
     try {
-      return toPose2(tf_buffer_->lookupTransform(odom_frame_, base_frame_, stamp).transform);
+      return odomPose(stamp);
     } catch (const tf2::TransformException&) {
       return std::nullopt;
     }

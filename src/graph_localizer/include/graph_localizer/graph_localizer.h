@@ -28,9 +28,8 @@ struct SlowAverage {
   double first = -1.0;  // of the first sample
   long count = 0;       // samples so far
   void add(double t, double x, double time_constant) {
-    if (stamp < 0.0) first = t;
-    ++count;
-    const double decay = stamp < 0.0 ? 1.0 : 1.0 - std::exp(-std::max(0.0, t - stamp) / time_constant);
+    if (++count == 1) first = t;  // 1 / n is 1 then: the first sample sets it, whatever `stamp` holds
+    const double decay = 1.0 - std::exp(-std::max(0.0, t - stamp) / time_constant);
     const double a = std::max(decay, 1.0 / static_cast<double>(count));
     value += a * (x - value);
     stamp = t;
