@@ -63,6 +63,7 @@ initial_search_timeout: 1.0    # s: a given pose whose search finds nothing is t
 relocalization_margin: 0.25    # a relocalization candidate must score this much more than the tracked pose
 max_violation_fraction: 0.1    # ... and have less than this share of its scan behind walls (clutter only shortens beams)
 violation_distance: 0.15       # m behind the free-space boundary that counts as behind a wall
+relocalization_confirm_time: 1.0  # s a relocalization candidate must keep winning before it is taken (0 = at once)
 transform_tolerance: 0.1
 scan_tf_timeout: 0.5        # s a scan may wait for odom tf (measured in newer scans) before it is dropped
 tf_max_translation_rate: 0.2

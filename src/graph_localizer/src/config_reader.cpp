@@ -98,6 +98,7 @@ LocalizerConfig readLocalizerConfig(const bim_map_server::ParameterSource& p) {
   get(p, "max_violation_fraction", &c.max_violation_fraction);
   get(p, "violation_distance", &c.violation_distance);
   get(p, "relocalization_period", &c.relocalization_period);
+  get(p, "relocalization_confirm_time", &c.relocalization_confirm_time);
   get(p, "lost_global_after", &c.lost_global_after);
   return c;
 }

@@ -30,6 +30,7 @@ void GraphLocalizer::setPose(const Pose2& pose, bool search, bool trusted, const
   pending_odom_ = odom_at_pose;
   pending_since_ = -1.0;
   pending_search_ = search;
+  relocalization_.reset();
   global_ = false;
   state_ = LocalizerState::kInitializing;
   last_search_stamp_ = -1e300;
@@ -48,6 +49,7 @@ void GraphLocalizer::resetMonitor() {
   lines_near_ = lines_used_ = SlowAverage();
   lost_by_contradiction_ = false;
   contradicting_nodes_ = 0;
+  relocalization_.reset();
 }
 
 void GraphLocalizer::reset() {
@@ -224,29 +226,35 @@ void GraphLocalizer::addScanToScanEdges(WindowNode* node) const {
   }
 }
 
-bool GraphLocalizer::trySearch(double stamp, const std::vector<Eigen::Vector2d>& points, const Pose2& odom, bool global,
-                               const Pose2& center, double linear, double angular, const Acceptance& accept) {
+std::optional<GraphLocalizer::Candidate> GraphLocalizer::search(double stamp, const std::vector<Eigen::Vector2d>& points,
+                                                                bool global, const Pose2& center, double linear,
+                                                                double angular, const Acceptance& accept) {
   last_search_stamp_ = stamp;
   const std::vector<Eigen::Vector2d> few = thin(points, static_cast<size_t>(config_.search_max_points));
   const CorrelativeMatch c = global ? search_.matchGlobal(few) : search_.match(center, linear, angular, few, config_.search.min_score);
-  if (!c.found) return false;
+  if (!c.found) return std::nullopt;
   // A search result must be physically possible, whoever asked: hardly any of its scan behind the map's walls.
   const Acceptance possible = [this](double, double violation) { return violation < config_.max_violation_fraction; };
   const Acceptance& ok = accept ? accept : possible;
-  const Candidate there = evaluate(points, c.pose);
-  if (there.score < config_.lost_score || !ok(there.score, there.violation)) return false;
+  Candidate there = evaluate(points, c.pose);
+  if (there.score < config_.lost_score || !ok(there.score, there.violation)) return std::nullopt;
   if (!global) {
     // Around a given pose the search finds the best of the window, which along a corridor's axis or among
     // look-alike rooms is anywhere: the given pose itself, refined, stays unless the search's pose is clearly
     // better (search_margin in the tracking score).
-    const Candidate here = evaluate(points, center);
+    Candidate here = evaluate(points, center);
     if (here.score >= config_.lost_score && ok(here.score, here.violation) &&
-        there.merit < here.merit + config_.search_margin) {
-      commit(stamp, points, odom, here);
-      return true;
-    }
+        there.merit < here.merit + config_.search_margin)
+      return here;
   }
-  commit(stamp, points, odom, there);
+  return there;
+}
+
+bool GraphLocalizer::trySearch(double stamp, const std::vector<Eigen::Vector2d>& points, const Pose2& odom, bool global,
+                               const Pose2& center, double linear, double angular, const Acceptance& accept) {
+  const std::optional<Candidate> c = search(stamp, points, global, center, linear, angular, accept);
+  if (!c) return false;
+  commit(stamp, points, odom, *c);
   return true;
 }
 
@@ -388,9 +396,50 @@ LocalizerUpdate GraphLocalizer::addScan(double stamp, const std::vector<Eigen::V
     u.detail = why;
   } else if (state_ == LocalizerState::kLost) {
     const bool clean = !lost_by_contradiction_ || (violation_.value < config_.lost_min_violation && !lines_disagree);
+    // A candidate must look like tracking (score above the lost threshold, hardly any of the scan behind
+    // walls) and be clearly better than where the robot is believed to be: in a room whose walls furniture
+    // hides, the true pose scores low too, and a look-alike pose elsewhere can beat it by a little.
+    const double current_score = u.score, current_violation = u.violation;
+    const Acceptance accept = [&](double score, double violation) {
+      return score >= threshold && violation < config_.max_violation_fraction &&
+             score >= current_score + config_.relocalization_margin;
+    };
+    const Pose2 tracked = now.pose;  // copied: taking a candidate replaces the window
     if (below_since_ < 0.0 && !contradicted_now && clean) {
       state_ = LocalizerState::kTracking;
+      relocalization_.reset();
       u.event = "recovered";
+    } else if (relocalization_) {
+      // Confirming a candidate: carried by odometry to this scan, refined, it must pass again.
+      PendingRelocalization& r = *relocalization_;
+      const Candidate c = evaluate(points, r.pose * r.odom.between(odom));
+      char why[240];
+      if (c.score >= config_.lost_score && accept(c.score, c.violation)) {
+        r.pose = c.match.pose;
+        r.odom = odom;
+        ++r.nodes;
+        if (stamp - r.since >= config_.relocalization_confirm_time) {
+          std::snprintf(why, sizeof(why),
+                        "%s search: score %.2f (the tracked pose %.2f, %.0f %% of its scan behind walls), %.2f m / %.0f deg "
+                        "from the tracked pose; confirmed over %d nodes, %.1f s (now %.2f against %.2f)",
+                        r.global ? "whole-map" : "local", r.score, r.tracked_score, 100.0 * r.tracked_violation,
+                        r.from.distanceTo(c.match.pose),
+                        std::abs(normalizeAngle(c.match.pose.yaw - r.from.yaw)) * 180.0 / M_PI, r.nodes, stamp - r.since,
+                        c.score, current_score);
+          relocalization_.reset();
+          commit(stamp, points, odom, c);
+          u.event = "relocalized";
+          u.detail = why;
+        }
+      } else {
+        std::snprintf(why, sizeof(why),
+                      "relocalization candidate not confirmed after %d nodes, %.1f s: it scores %.2f with %.0f %% of the "
+                      "scan behind walls, the tracked pose %.2f",
+                      r.nodes, stamp - r.since, c.score, 100.0 * c.violation, current_score);
+        relocalization_.reset();
+        u.event = "candidate rejected";
+        u.detail = why;
+      }
     } else if (stamp - last_search_stamp_ >= config_.relocalization_period &&
                (u.violation >= config_.max_violation_fraction || lines_disagree)) {
       // Only a scan that contradicts the tracked pose (beams through the map's walls, lines across them) moves
@@ -400,23 +449,31 @@ LocalizerUpdate GraphLocalizer::addScan(double stamp, const std::vector<Eigen::V
       // clutter scores 0.7 in any room of its size; the duplex's S3-2 was relocalized 5 m and 90 degrees off so),
       // and a robot that was carried off sees through the walls of where it is believed to be.
       const bool global = stamp - lost_since_ > config_.lost_global_after;
-      // A candidate must look like tracking (score above the lost threshold, hardly any of the scan behind
-      // walls) and be clearly better than where the robot is believed to be: in a room whose walls furniture
-      // hides, the true pose scores low too, and a look-alike pose elsewhere can beat it by a little.
-      const double current_score = u.score, current_violation = u.violation;
-      const Acceptance accept = [&](double score, double violation) {
-        return score >= threshold && violation < config_.max_violation_fraction &&
-               score >= current_score + config_.relocalization_margin;
-      };
-      const Pose2 tracked = now.pose;  // copied: a successful search replaces the window
-      if (trySearch(stamp, points, odom, global, tracked, 2.0 * config_.search.linear_search_window, M_PI / 2, accept)) {
-        u.event = "relocalized";
-        char why[200];
+      const std::optional<Candidate> c =
+          search(stamp, points, global, tracked, 2.0 * config_.search.linear_search_window, M_PI / 2, accept);
+      if (c) {
+        PendingRelocalization r;
+        r.pose = c->match.pose;
+        r.odom = odom;
+        r.from = tracked;
+        r.since = stamp;
+        r.global = global;
+        r.score = c->score;
+        r.tracked_score = current_score;
+        r.tracked_violation = current_violation;
+        char why[240];
         std::snprintf(why, sizeof(why),
                       "%s search: score %.2f (the tracked pose %.2f, %.0f %% of its scan behind walls), %.2f m / %.0f deg "
                       "from the tracked pose",
-                      global ? "whole-map" : "local", u.score, current_score, 100.0 * current_violation,
-                      tracked.distanceTo(u.pose), std::abs(normalizeAngle(u.pose.yaw - tracked.yaw)) * 180.0 / M_PI);
+                      global ? "whole-map" : "local", r.score, current_score, 100.0 * current_violation,
+                      tracked.distanceTo(r.pose), std::abs(normalizeAngle(r.pose.yaw - tracked.yaw)) * 180.0 / M_PI);
+        if (config_.relocalization_confirm_time <= 0.0) {
+          commit(stamp, points, odom, *c);
+          u.event = "relocalized";
+        } else {
+          relocalization_ = r;
+          u.event = "relocalization candidate";
+        }
         u.detail = why;
       }
     }

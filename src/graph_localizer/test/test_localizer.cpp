@@ -2,6 +2,7 @@
 #include <gtest/gtest.h>
 
 #include <Eigen/Eigenvalues>
+#include <algorithm>
 
 #include "graph_localizer/graph_localizer.h"
 #include "ogm2pgbm/motion.h"
@@ -221,6 +222,59 @@ TEST(GraphLocalizer, ReportsLostAfterAKidnappingAndRelocalizes) {
   EXPECT_TRUE(lost);
   ASSERT_EQ(loc.state(), LocalizerState::kTracking);
   EXPECT_LT(u.pose.distanceTo(elsewhere), 0.05);
+  EXPECT_EQ(u.event, "relocalized");
+  EXPECT_NE(u.detail.find("confirmed over"), std::string::npos) << u.detail;
+}
+
+// Kidnapped to `first` until a search proposes it, then on to `second` (odometry says it never moved): the
+// events seen, and the last update.
+struct TwoKidnaps {
+  std::vector<LocalizerUpdate> events;
+  LocalizerUpdate last;
+};
+TwoKidnaps kidnapTwice(const LocalizerConfig& config, const Pose2& first, const Pose2& second) {
+  GraphLocalizer loc(world().frozen, config);
+  double t = 0.0;
+  startAt(loc, Pose2(3.0, 2.0, 0.4), &t, 20);
+  EXPECT_EQ(loc.state(), LocalizerState::kTracking);
+  TwoKidnaps k;
+  bool moved_on = false;
+  for (int i = 0; i < 300; ++i, t += 0.1) {
+    k.last = loc.addScan(t, test::scanAt(world().caster, moved_on ? second : first), Pose2());
+    if (!k.last.event.empty()) k.events.push_back(k.last);
+    if (k.last.event == "relocalization candidate" || k.last.event == "relocalized") moved_on = true;
+    if (moved_on && loc.state() == LocalizerState::kTracking && k.last.pose.distanceTo(second) < 0.05) break;
+  }
+  return k;
+}
+
+TEST(GraphLocalizer, ARelocalizationIsTakenOnlyOnceTheNextScansConfirmIt) {
+  // Carried off twice: a search proposes the first place, but the robot is at the second one by the next scan.
+  // A pose that one view supports and the next contradicts is not taken; the second place is, once confirmed.
+  LocalizerConfig config;
+  config.lost_global_after = 2.0;
+  const Pose2 first(11.0, 6.5, -1.0), second(3.0, 7.2, -0.5);
+  const TwoKidnaps k = kidnapTwice(config, first, second);
+  bool proposed = false, rejected = false;
+  for (const LocalizerUpdate& e : k.events) {
+    proposed |= e.event == "relocalization candidate" && e.pose.distanceTo(first) > 0.5;  // still the tracked pose
+    rejected |= e.event == "candidate rejected";
+    if (e.event == "relocalized") {
+      EXPECT_GT(e.pose.distanceTo(first), 0.5) << e.detail;
+      EXPECT_NE(e.detail.find("confirmed over"), std::string::npos) << e.detail;
+    }
+  }
+  EXPECT_TRUE(proposed);
+  EXPECT_TRUE(rejected);
+  EXPECT_EQ(k.last.state, LocalizerState::kTracking);
+  EXPECT_LT(k.last.pose.distanceTo(second), 0.05);
+  // Taken at once (relocalization_confirm_time 0), the first place is tracked until the scans contradict it.
+  config.relocalization_confirm_time = 0.0;
+  const TwoKidnaps at_once = kidnapTwice(config, first, second);
+  const bool took_first = std::any_of(at_once.events.begin(), at_once.events.end(), [&](const LocalizerUpdate& e) {
+    return e.event == "relocalized" && e.pose.distanceTo(first) < 0.05;
+  });
+  EXPECT_TRUE(took_first);
 }
 
 TEST(GraphLocalizer, ABoxOfClutterThatFitsARoomElsewhereDoesNotMoveAPoseItDoesNotContradict) {

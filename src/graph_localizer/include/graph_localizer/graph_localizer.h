@@ -105,6 +105,11 @@ class GraphLocalizer {
   // and `accept` agrees.
   bool initialize(double stamp, const std::vector<Eigen::Vector2d>& points, const Pose2& odom, const Pose2& guess,
                   const Acceptance& accept = nullptr);
+  // The pose a search finds (whole-map, or around `center` where `center` refined stays unless the search's pose
+  // has clearly more merit), refined and accepted; none if nothing passes.
+  std::optional<Candidate> search(double stamp, const std::vector<Eigen::Vector2d>& points, bool global,
+                                  const Pose2& center, double linear, double angular, const Acceptance& accept);
+  // search(), and tracking from what it found.
   bool trySearch(double stamp, const std::vector<Eigen::Vector2d>& points, const Pose2& odom, bool global,
                  const Pose2& center, double linear, double angular, const Acceptance& accept = nullptr);
   std::vector<MatchTarget> frozenTargets(const Pose2& pose) const;
@@ -138,6 +143,15 @@ class GraphLocalizer {
   SlowAverage lines_near_, lines_used_;  // lines per node on the map's walls, and along them (lost_line_time_constant)
   bool lost_by_contradiction_ = false;  // by the violation or the line agreement: back needs both clean
   SlowAverage typical_;          // of the score while tracking well (typical_score_time_constant)
+  // A relocalization candidate awaiting confirmation (relocalization_confirm_time): its pose at `odom`.
+  struct PendingRelocalization {
+    Pose2 pose, odom, from;  // `from`: the tracked pose when it was found
+    double since = 0.0;
+    int nodes = 1;
+    bool global = false;
+    double score = 0.0, tracked_score = 0.0, tracked_violation = 0.0;  // when found
+  };
+  std::optional<PendingRelocalization> relocalization_;
   LocalizerUpdate last_;
 
   void resetMonitor();  // the lost / recovered bookkeeping, as after an initialization

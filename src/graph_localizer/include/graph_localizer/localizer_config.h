@@ -107,6 +107,10 @@ struct LocalizerConfig {
   // than this share of the scan lies behind the map's walls at the refined pose.
   double handoff_max_violation_fraction = 0.05;
   double relocalization_period = 1.0;            // s between searches while initializing or lost
+  // A relocalization candidate is a jump away from the pose odometry carried: it is taken only once it has kept
+  // winning (the acceptance above, refined at every node, carried by odometry) for this long; one node that
+  // fails drops it. A look-alike fits one view; the place the robot is at fits the next views too. 0 = at once.
+  double relocalization_confirm_time = 1.0;      // s
   // Candidate poses are compared by their merit: the tracking score minus violation_weight x the share of the
   // scan behind the map's walls. A point near a wall supports a pose, one in free space is merely unexplained
   // (furniture the map lacks), one behind a wall is impossible there: a look-alike that lines furniture up

@@ -211,7 +211,8 @@ int main(int argc, char** argv) {
     if (u.state == graph_localizer::LocalizerState::kLost && previous != graph_localizer::LocalizerState::kLost) {
       ++lost_episodes;
       std::printf("LOST at %.2f s: %s\n", t - t0, u.detail.c_str());
-    } else if (u.event == "corrected" || u.event == "relocalized") {
+    } else if (u.event == "corrected" || u.event == "relocalized" || u.event == "relocalization candidate" ||
+               u.event == "candidate rejected") {
       std::printf("%s at %.2f s: %s\n", u.event.c_str(), t - t0, u.detail.c_str());
     }
     previous = u.state;
