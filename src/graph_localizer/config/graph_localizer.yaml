@@ -39,7 +39,7 @@ scan_to_scan_min_pairs: 40
 scan_to_scan_normal_radius: 0.15  # m (a 1-degree laser may want 0.3)
 odometry_translation_sigma_per_meter: 0.03
 odometry_rotation_sigma_per_radian: 0.1
-use_local_submap: true
+use_local_submap: false
 local_submap_weight: 0.5
 motion_filter_max_time_seconds: 0.5
 motion_filter_max_distance_meters: 0.05
@@ -62,7 +62,7 @@ lost_line_min_near_walls: 1.0   # lines per node; fewer are not judged
 initial_search_timeout: 1.0    # s: a given pose whose search finds nothing is taken as is (odometry-propagated)
 relocalization_margin: 0.25    # a relocalization candidate must score this much more than the tracked pose
 max_violation_fraction: 0.1    # ... and have less than this share of its scan behind walls (clutter only shortens beams)
-violation_distance: 0.15       # m behind the free-space boundary that counts as behind a wall
+violation_distance: 0.2        # m behind the free-space boundary that counts as behind a wall (as-built tolerance + a cell)
 relocalization_confirm_time: 1.0  # s a relocalization candidate must keep winning before it is taken (0 = at once)
 transform_tolerance: 0.1
 scan_tf_timeout: 0.5        # s a scan may wait for odom tf (measured in newer scans) before it is dropped

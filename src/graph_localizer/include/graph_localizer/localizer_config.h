@@ -27,7 +27,10 @@ struct LocalizerConfig {
   ScanToScanMatcherOptions scan_to_scan;         // scan_to_scan_* (point_sigma, loss_scale, ...)
   int scan_to_scan_matches = 2;
   int scan_to_scan_stride = 8;
-  bool use_local_submap = true;
+  // A local submap of the localizer's own recent scans as a second match target. Off: built from its own
+  // estimates, it carries their errors forward against the frozen map (3D bench tuning set, S1 / S2 / S3:
+  // 0.78 / 0.94 / 1.13 cm off, 0.96 / 1.17 / 1.31 cm on).
+  bool use_local_submap = false;
   double local_submap_weight = 0.5;              // relative to a frozen submap
   // Scans are matched against the union of all frozen submaps fused into one grid at load time (true), or
   // against the max_submaps_to_match nearest submaps one by one (false). A single submap knows only what was
@@ -99,7 +102,10 @@ struct LocalizerConfig {
   // search result (around a given pose, whole-map) needs less than max_violation_fraction too.
   double relocalization_margin = 0.25;
   double max_violation_fraction = 0.1;
-  double violation_distance = 0.15;              // m (shifted partitions move walls by up to ~0.15 m)
+  // The as-built walls may stand up to the building's tolerance off the design (the bench's S2 shifts partitions
+  // by 5-15 cm) and the map's raster adds up to a cell: a point within that of the free space's boundary is
+  // a wall seen where it stands, not a beam through it.
+  double violation_distance = 0.2;               // m
   // A given pose (/initialpose, hand-off, initial_pose_*) is searched around; when no candidate scores well
   // enough for this long, the pose itself (carried along by odometry, refined by Ceres) is taken.
   double initial_search_timeout = 1.0;           // s
