@@ -14,7 +14,8 @@ geometry_msgs/PoseWithCovariance pose  # last pose of base_link in the map frame
 string message        # human-readable detail (why lost, what is being waited for)
 # Added for the rviz localization panel (at the end: older publishers and subscribers keep their fields):
 string event          # what happened with this status, empty if nothing. graph_localizer: "initialized",
-                      # "lost" (message: the rule that fired and its figures), "recovered", "relocalized",
+                      # "lost" (message: the rule that fired and its figures), "recovered", "relocalization candidate"
+                      # (a search's pose, awaiting confirmation), "candidate rejected", "relocalized",
                       # "hand-off received", "hand-off ignored" (tracking already), "initial pose", "storey",
                       # "reset" (time went back); gmcl: "hand-off sent", "hand-off accepted", "hand-off rejected",
                       # "hand-off timed out", "back to dormant", "woken up", "global localization",
