@@ -3,8 +3,24 @@
 #include <Eigen/Eigenvalues>
 #include <cmath>
 #include <cstdio>
+#include <string>
 
 namespace graph_localizer {
+
+namespace {
+// What a relocalization search found and how far it is from the tracked pose (the "relocalization candidate"
+// and "relocalized" details).
+std::string describeJump(bool global, double score, double tracked_score, double tracked_violation, const Pose2& from,
+                         const Pose2& to) {
+  char why[200];
+  std::snprintf(why, sizeof(why),
+                "%s search: score %.2f (the tracked pose %.2f, %.0f %% of its scan behind walls), %.2f m / %.0f deg "
+                "from the tracked pose",
+                global ? "whole-map" : "local", score, tracked_score, 100.0 * tracked_violation, from.distanceTo(to),
+                std::abs(normalizeAngle(to.yaw - from.yaw)) * 180.0 / M_PI);
+  return why;
+}
+}  // namespace
 
 const char* toString(LocalizerState s) {
   switch (s) {
@@ -414,22 +430,19 @@ LocalizerUpdate GraphLocalizer::addScan(double stamp, const std::vector<Eigen::V
       PendingRelocalization& r = *relocalization_;
       const Candidate c = evaluate(points, r.pose * r.odom.between(odom));
       char why[240];
-      if (c.score >= config_.lost_score && accept(c.score, c.violation)) {
+      // (accept's threshold is at least lost_score; a refinement that slid away scores 0, all behind walls)
+      if (accept(c.score, c.violation)) {
         r.pose = c.match.pose;
         r.odom = odom;
         ++r.nodes;
         if (stamp - r.since >= config_.relocalization_confirm_time) {
-          std::snprintf(why, sizeof(why),
-                        "%s search: score %.2f (the tracked pose %.2f, %.0f %% of its scan behind walls), %.2f m / %.0f deg "
-                        "from the tracked pose; confirmed over %d nodes, %.1f s (now %.2f against %.2f)",
-                        r.global ? "whole-map" : "local", r.score, r.tracked_score, 100.0 * r.tracked_violation,
-                        r.from.distanceTo(c.match.pose),
-                        std::abs(normalizeAngle(c.match.pose.yaw - r.from.yaw)) * 180.0 / M_PI, r.nodes, stamp - r.since,
-                        c.score, current_score);
-          relocalization_.reset();
-          commit(stamp, points, odom, c);
+          std::snprintf(why, sizeof(why), "; confirmed over %d nodes, %.1f s (now %.2f against %.2f)", r.nodes,
+                        stamp - r.since, c.score, current_score);
+          const std::string detail =
+              describeJump(r.global, r.score, r.tracked_score, r.tracked_violation, r.from, c.match.pose) + why;
+          commit(stamp, points, odom, c);  // drops the candidate (resetMonitor)
           u.event = "relocalized";
-          u.detail = why;
+          u.detail = detail;
         }
       } else {
         std::snprintf(why, sizeof(why),
@@ -461,12 +474,7 @@ LocalizerUpdate GraphLocalizer::addScan(double stamp, const std::vector<Eigen::V
         r.score = c->score;
         r.tracked_score = current_score;
         r.tracked_violation = current_violation;
-        char why[240];
-        std::snprintf(why, sizeof(why),
-                      "%s search: score %.2f (the tracked pose %.2f, %.0f %% of its scan behind walls), %.2f m / %.0f deg "
-                      "from the tracked pose",
-                      global ? "whole-map" : "local", r.score, current_score, 100.0 * current_violation,
-                      tracked.distanceTo(r.pose), std::abs(normalizeAngle(r.pose.yaw - tracked.yaw)) * 180.0 / M_PI);
+        const std::string detail = describeJump(global, r.score, current_score, current_violation, tracked, r.pose);
         if (config_.relocalization_confirm_time <= 0.0) {
           commit(stamp, points, odom, *c);
           u.event = "relocalized";
@@ -474,7 +482,7 @@ LocalizerUpdate GraphLocalizer::addScan(double stamp, const std::vector<Eigen::V
           relocalization_ = r;
           u.event = "relocalization candidate";
         }
-        u.detail = why;
+        u.detail = detail;
       }
     }
   }
